@@ -1,0 +1,107 @@
+"""Shared fixtures: the consph binary, and small snapshots made by running it.
+
+Each case in :data:`CASES` is run once per session (on first use) into a
+temporary directory; tests get a :class:`Case` with its paths and settings.
+A missing binary or scene is a test *failure* with a clear message, never a
+skip. Set ``CONSPH_BINARY`` to test another build.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+
+SCRIPTS = Path(__file__).resolve().parents[2] / "scripts"
+sys.path.insert(0, str(SCRIPTS))
+
+import consph_tools as ct  # noqa: E402
+
+N_SMALL = 4096
+N_NEIGH = 128
+PC_CM, MSUN_G = 3.086e18, 1.989e33
+
+#: name -> --set overrides for the small snapshots (all halton, N = 4096, n = 128).
+CASES = {
+    "periodic": {},
+    "open": {"initial_conditions.boundary": "open"},
+    "cgs": {"units.length_cm": PC_CM, "units.mass_g": MSUN_G},
+}
+
+
+@dataclass
+class Case:
+    """One run of the binary: its name, overrides, output dir and files."""
+
+    name: str
+    sets: dict
+    out: Path
+    n_particles: int = N_SMALL
+    n_neigh: int = N_NEIGH
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def snapshot(self) -> Path:
+        return self.out / "snapshot_0000.hdf5"
+
+    @property
+    def diagnostics(self) -> Path:
+        return self.out / "diagnostics.csv"
+
+    @property
+    def is_open(self) -> bool:
+        return self.sets.get("initial_conditions.boundary") == "open"
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "slow: runs the binary many times (minutes)")
+
+
+@pytest.fixture(scope="session")
+def binary() -> Path:
+    """The consph binary; fails (not skips) when it is missing."""
+    try:
+        return ct.find_binary()
+    except FileNotFoundError as err:
+        pytest.fail(str(err), pytrace=False)
+
+
+@pytest.fixture(scope="session")
+def scene(binary) -> Path:
+    """problems/partition_of_unity.toml; fails when it is missing."""
+    if not ct.POU_SCENE.is_file():
+        pytest.fail(f"scene {ct.POU_SCENE} is missing", pytrace=False)
+    return ct.POU_SCENE
+
+
+def small_sets(extra: dict) -> dict:
+    """Overrides for a small halton snapshot, plus *extra*."""
+    return {"initial_conditions.generator": "halton",
+            "initial_conditions.n_particles": N_SMALL,
+            "sph.neighbours.n": N_NEIGH, **extra}
+
+
+@pytest.fixture(scope="session")
+def make_case(scene, tmp_path_factory):
+    """Factory: ``make_case(name)`` runs case *name* once and returns a Case."""
+    done: dict[str, Case] = {}
+
+    def make(name: str) -> Case:
+        if name not in done:
+            sets = small_sets(CASES[name])
+            out = tmp_path_factory.mktemp(f"case_{name}")
+            ct.run(scene, out, sets, timeout=600)
+            for path in (out / "snapshot_0000.hdf5", out / "diagnostics.csv"):
+                assert path.is_file(), f"consph run wrote no {path.name} in {out}"
+            done[name] = Case(name, sets, out)
+        return done[name]
+
+    return make
+
+
+@pytest.fixture(scope="session", params=list(CASES))
+def case(request, make_case) -> Case:
+    """Each small snapshot case in turn."""
+    return make_case(request.param)

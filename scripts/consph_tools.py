@@ -1,0 +1,149 @@
+"""Small reusable pieces for driving consph from Python.
+
+Used by scripts/pou_scaling.py and by the pytest files in python/tests:
+
+- :func:`find_binary` -- locate ``target/release/consph`` (or ``$CONSPH_BINARY``)
+  and fail with a clear message when it is missing;
+- :func:`run` / :func:`ic` -- run ``consph run`` / ``consph ic`` with ``--set``
+  overrides, return the wall-clock seconds, raise :class:`ConsphError` (with
+  the command and stderr) on a non-zero exit;
+- :func:`read_diagnostics` / :func:`step_row` -- read ``diagnostics.csv``;
+- :func:`fit_slope` -- slope of log(y) against log(x) over a range of x.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import shlex
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parent.parent
+DEFAULT_BINARY = REPO / "target" / "release" / "consph"
+POU_SCENE = REPO / "problems" / "partition_of_unity.toml"
+
+
+class ConsphError(RuntimeError):
+    """A consph invocation exited non-zero (message has command and stderr)."""
+
+
+def find_binary(binary: str | os.PathLike | None = None) -> Path:
+    """Return the consph binary: *binary*, else ``$CONSPH_BINARY``, else the
+    release build. Raises FileNotFoundError saying how to build it."""
+    path = Path(binary or os.environ.get("CONSPH_BINARY") or DEFAULT_BINARY)
+    if not (path.is_file() and os.access(path, os.X_OK)):
+        raise FileNotFoundError(
+            f"consph binary not found at {path}: build it with "
+            "`cargo build --release` (or scripts/setup), or set CONSPH_BINARY")
+    return path
+
+
+def toml_value(value) -> str:
+    """Format a Python value as a TOML value for ``--set key=value``."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float, np.integer, np.floating)):
+        return repr(value.item() if hasattr(value, "item") else value)
+    if isinstance(value, os.PathLike):
+        value = os.fspath(value)
+    if isinstance(value, str):
+        return json.dumps(value)  # a TOML basic string for plain text
+    raise TypeError(f"cannot format {value!r} as a TOML value")
+
+
+def set_args(overrides: dict | None) -> list[str]:
+    """``{"sph.neighbours.n": 128}`` -> ``["--set", "sph.neighbours.n=128"]``."""
+    args: list[str] = []
+    for key, value in (overrides or {}).items():
+        args += ["--set", f"{key}={toml_value(value)}"]
+    return args
+
+
+def _invoke(argv: list[str], timeout: float | None) -> float:
+    start = time.perf_counter()
+    proc = subprocess.run(argv, capture_output=True, text=True, timeout=timeout)
+    seconds = time.perf_counter() - start
+    if proc.returncode != 0:
+        raise ConsphError(
+            f"command failed (exit {proc.returncode}): {shlex.join(argv)}\n"
+            f"--- stderr ---\n{proc.stderr.strip()}\n"
+            f"--- stdout (tail) ---\n{proc.stdout.strip()[-2000:]}")
+    return seconds
+
+
+def command(sub: str, scene, out, overrides=None, threads=None, mpirun=None,
+            binary=None, extra=()) -> list[str]:
+    """Build the argv of ``[mpirun ...] consph SUB SCENE --out OUT --set ...``."""
+    argv = shlex.split(mpirun) if mpirun else []
+    argv += [str(find_binary(binary)), sub, str(scene), "--out", str(out)]
+    argv += set_args(overrides)
+    if threads:
+        argv += ["--threads", str(threads)]
+    return argv + list(extra)
+
+
+def run(scene, out, overrides=None, threads=None, mpirun=None, binary=None,
+        timeout: float | None = 3600) -> float:
+    """Run ``consph run`` into directory *out*; return wall-clock seconds."""
+    return _invoke(command("run", scene, out, overrides, threads, mpirun, binary),
+                   timeout)
+
+
+def ic(scene, out_file, overrides=None, binary=None,
+       timeout: float | None = 600) -> float:
+    """Run ``consph ic`` writing initial conditions to *out_file*; return seconds."""
+    return _invoke(command("ic", scene, out_file, overrides, binary=binary), timeout)
+
+
+def read_diagnostics(path) -> list[dict]:
+    """Rows of ``diagnostics.csv`` (a file or its run directory) as dicts of
+    floats keyed by column name (whitespace around names/values stripped)."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / "diagnostics.csv"
+    with open(path, newline="") as fh:
+        reader = csv.reader(fh)
+        header = [name.strip() for name in next(reader)]
+        rows = []
+        for raw in reader:
+            if not raw:
+                continue
+            rows.append({k: float(v) for k, v in zip(header, raw)})
+    return rows
+
+
+def columns(path) -> list[str]:
+    """Column names of ``diagnostics.csv`` (a file or its run directory)."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / "diagnostics.csv"
+    with open(path, newline="") as fh:
+        return [name.strip() for name in next(csv.reader(fh))]
+
+
+def step_row(path, step: int = 0) -> dict:
+    """The row of ``diagnostics.csv`` for *step* (KeyError if absent)."""
+    for row in read_diagnostics(path):
+        if int(row["step"]) == step:
+            return row
+    raise KeyError(f"no row for step {step} in {path}")
+
+
+def fit_slope(x, y, x_min=None, x_max=None) -> float:
+    """Least-squares slope of log(y) against log(x) for x_min <= x <= x_max."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    keep = np.ones_like(x, dtype=bool)
+    if x_min is not None:
+        keep &= x >= x_min
+    if x_max is not None:
+        keep &= x <= x_max
+    if keep.sum() < 2:
+        raise ValueError(f"need >= 2 points in [{x_min}, {x_max}], got {keep.sum()}")
+    slope, _ = np.polyfit(np.log(x[keep]), np.log(y[keep]), 1)
+    return float(slope)

@@ -1,0 +1,174 @@
+//! The thin layer over rsmpi (MPICH) that every global quantity goes through.
+//!
+//! The binary always initialises MPI: run as a plain process it is an MPI
+//! singleton of one rank, under `mpirun -n P` it is one of P ranks. Physics
+//! code never calls rsmpi directly; it asks this module for reductions, so
+//! that adding ranks does not touch the physics.
+
+use mpi::collective::SystemOperation;
+use mpi::topology::{Communicator, SimpleCommunicator};
+use mpi::traits::*;
+
+/// The MPI world of this run.
+pub struct Comm {
+    world: SimpleCommunicator,
+    // Dropped last: finalises MPI.
+    _universe: mpi::environment::Universe,
+}
+
+impl Comm {
+    /// Initialises MPI. Panics only if MPI was already initialised, which
+    /// would be a programming error (there is one `Comm` per process).
+    pub fn init() -> Comm {
+        let universe = mpi::initialize().expect("MPI initialised twice");
+        let world = universe.world();
+        Comm {
+            world,
+            _universe: universe,
+        }
+    }
+
+    /// This rank.
+    pub fn rank(&self) -> usize {
+        self.world.rank() as usize
+    }
+
+    /// Number of ranks.
+    pub fn size(&self) -> usize {
+        self.world.size() as usize
+    }
+
+    /// True on rank 0, which writes diagnostics and talks to the terminal.
+    pub fn is_root(&self) -> bool {
+        self.rank() == 0
+    }
+
+    /// Number of ranks on this node (shared-memory split), for choosing the
+    /// threads per rank.
+    pub fn ranks_on_node(&self) -> usize {
+        self.world.split_shared(self.world.rank()).size() as usize
+    }
+
+    /// Global sums of a slice of f64, element by element.
+    pub fn sum_f64s(&self, local: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; local.len()];
+        self.world
+            .all_reduce_into(local, &mut out[..], SystemOperation::sum());
+        out
+    }
+
+    /// Global sum.
+    pub fn sum_f64(&self, x: f64) -> f64 {
+        self.sum_f64s(&[x])[0]
+    }
+
+    /// Global sum of integers.
+    pub fn sum_u64(&self, x: u64) -> u64 {
+        let mut out = 0u64;
+        self.world
+            .all_reduce_into(&x, &mut out, SystemOperation::sum());
+        out
+    }
+
+    /// Global minimum.
+    pub fn min_f64(&self, x: f64) -> f64 {
+        let mut out = 0.0;
+        self.world
+            .all_reduce_into(&x, &mut out, SystemOperation::min());
+        out
+    }
+
+    /// Global maximum.
+    pub fn max_f64(&self, x: f64) -> f64 {
+        let mut out = 0.0;
+        self.world
+            .all_reduce_into(&x, &mut out, SystemOperation::max());
+        out
+    }
+
+    /// Global minimum of integers.
+    pub fn min_u64(&self, x: u64) -> u64 {
+        let mut out = 0;
+        self.world
+            .all_reduce_into(&x, &mut out, SystemOperation::min());
+        out
+    }
+
+    /// Global maximum of integers.
+    pub fn max_u64(&self, x: u64) -> u64 {
+        let mut out = 0;
+        self.world
+            .all_reduce_into(&x, &mut out, SystemOperation::max());
+        out
+    }
+
+    /// Makes every rank agree on failure: if any rank holds an error, every
+    /// rank returns the error of the lowest failing rank (its message is
+    /// broadcast), so no rank goes on to wait for one that stopped.
+    pub fn all_ok(&self, local: Result<(), String>) -> Result<(), String> {
+        let size = self.size() as u64;
+        let mine = if local.is_err() {
+            self.rank() as u64
+        } else {
+            size
+        };
+        let first = self.min_u64(mine);
+        if first == size {
+            return Ok(());
+        }
+        let mut bytes = match &local {
+            Err(msg) if self.rank() as u64 == first => msg.clone().into_bytes(),
+            _ => Vec::new(),
+        };
+        let root = self.world.process_at_rank(first as i32);
+        let mut len = bytes.len() as u64;
+        root.broadcast_into(&mut len);
+        bytes.resize(len as usize, 0);
+        root.broadcast_into(&mut bytes[..]);
+        let msg = String::from_utf8_lossy(&bytes).into_owned();
+        if self.size() > 1 && self.rank() as u64 != first {
+            Err(format!("rank {first}: {msg}"))
+        } else {
+            Err(msg)
+        }
+    }
+
+    /// Concatenation, in rank order, of every rank's slice (all-gather with
+    /// counts), on every rank.
+    pub fn all_gather_f64(&self, local: &[f64]) -> Vec<f64> {
+        if self.size() == 1 {
+            return local.to_vec();
+        }
+        let counts = self.all_counts(local.len());
+        let total: usize = counts.iter().map(|&c| c as usize).sum();
+        let displs = displacements(&counts);
+        let mut out = vec![0.0; total];
+        {
+            let mut part =
+                mpi::datatype::PartitionMut::new(&mut out[..], &counts[..], &displs[..]);
+            self.world.all_gather_varcount_into(local, &mut part);
+        }
+        out
+    }
+
+    fn all_counts(&self, n: usize) -> Vec<i32> {
+        let mut counts = vec![0i32; self.size()];
+        self.world.all_gather_into(&(n as i32), &mut counts[..]);
+        counts
+    }
+
+    /// Blocks until every rank arrives.
+    pub fn barrier(&self) {
+        self.world.barrier();
+    }
+}
+
+fn displacements(counts: &[i32]) -> Vec<i32> {
+    let mut d = Vec::with_capacity(counts.len());
+    let mut acc = 0;
+    for &c in counts {
+        d.push(acc);
+        acc += c;
+    }
+    d
+}

@@ -1,0 +1,131 @@
+//! Compact groups: the leaves of the octree implied by sorted Morton keys.
+
+use crate::math::{norm, Vec3};
+
+/// A run of consecutive particles (in key order) that share one neighbour
+/// query.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Group {
+    /// First particle index.
+    pub start: usize,
+    /// One past the last particle index.
+    pub end: usize,
+    /// Centre of the members' bounding box.
+    pub centre: Vec3,
+    /// Largest distance of a member from `centre`.
+    pub extent: f64,
+}
+
+impl Group {
+    /// Index range of the members.
+    pub fn range(&self) -> std::ops::Range<usize> {
+        self.start..self.end
+    }
+}
+
+/// Splits particles sorted by key into octree leaves of at most `max_size`
+/// members (fewer only where keys coincide to the last bit).
+pub fn build_groups(keys: &[u64], pos: &[Vec3], max_size: usize) -> Vec<Group> {
+    let mut groups = Vec::with_capacity(keys.len() / max_size.max(1) * 2 + 1);
+    split(keys, 0, keys.len(), 63, max_size.max(1), &mut groups, pos);
+    groups
+}
+
+/// Recursive octree split of `keys[start..end]`, all of which agree above
+/// bit `shift`.
+fn split(
+    keys: &[u64],
+    start: usize,
+    end: usize,
+    shift: u32,
+    max_size: usize,
+    out: &mut Vec<Group>,
+    pos: &[Vec3],
+) {
+    if start == end {
+        return;
+    }
+    if end - start <= max_size || shift == 0 {
+        out.push(make_group(start, end, pos));
+        return;
+    }
+    let child_shift = shift - 3;
+    let mut lo = start;
+    for octant in 0..8u64 {
+        let hi = if octant == 7 {
+            end
+        } else {
+            lo + keys[lo..end].partition_point(|&k| ((k >> child_shift) & 7) <= octant)
+        };
+        split(keys, lo, hi, child_shift, max_size, out, pos);
+        lo = hi;
+    }
+}
+
+fn make_group(start: usize, end: usize, pos: &[Vec3]) -> Group {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in &pos[start..end] {
+        for d in 0..3 {
+            lo[d] = lo[d].min(p[d]);
+            hi[d] = hi[d].max(p[d]);
+        }
+    }
+    let centre = [
+        0.5 * (lo[0] + hi[0]),
+        0.5 * (lo[1] + hi[1]),
+        0.5 * (lo[2] + hi[2]),
+    ];
+    let extent = pos[start..end]
+        .iter()
+        .map(|p| norm([p[0] - centre[0], p[1] - centre[1], p[2] - centre[2]]))
+        .fold(0.0, f64::max);
+    Group {
+        start,
+        end,
+        centre,
+        extent,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::domain::sort_order;
+    use crate::neighbours::SimBox;
+
+    #[test]
+    fn groups_cover_all_particles_once_and_are_compact() {
+        let n = 5000;
+        let mut s = 12345u64;
+        let mut rnd = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let pos: Vec<Vec3> = (0..n).map(|_| [rnd(), rnd(), rnd()]).collect();
+        let ids: Vec<u64> = (0..n as u64).collect();
+        let b = SimBox {
+            lo: [0.0; 3],
+            size: [1.0; 3],
+            periodic: true,
+        };
+        let (keys, order) = sort_order(&pos, &ids, &b);
+        let sorted: Vec<Vec3> = order.iter().map(|&i| pos[i]).collect();
+        let groups = build_groups(&keys, &sorted, 32);
+        let mut next = 0;
+        for g in &groups {
+            assert_eq!(g.start, next);
+            assert!(g.end - g.start <= 32);
+            next = g.end;
+            for p in &sorted[g.range()] {
+                let d = norm([p[0] - g.centre[0], p[1] - g.centre[1], p[2] - g.centre[2]]);
+                assert!(d <= g.extent);
+            }
+            // An octree leaf of ≤ 32 of 5000 uniform points is a small cell.
+            assert!(g.extent < 0.25, "extent {}", g.extent);
+        }
+        assert_eq!(next, n);
+    }
+}

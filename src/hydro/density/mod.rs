@@ -1,0 +1,12 @@
+//! Density by summation with the smoothing length solved per particle.
+//!
+//! ρ_a = Σ_b m_b W(r_ab, H_a), self term included, with H_a fixed by the
+//! mass-weighted neighbour number (4π/3) H_a³ ρ_a = n m_a (Springel &
+//! Hernquist 2002, eq. 6, written for the support radius H). See
+//! [`solve`] for the iteration and [`sums`] for the pair sums.
+
+mod solve;
+mod sums;
+
+pub use solve::{solve_density, DensityError, DensityParams, DensityReport};
+pub use sums::{density_sums, lane_sum, select_inside, DensitySums, PairScratch, LANES};

@@ -1,0 +1,6 @@
+//! Hydrodynamics: the density estimate with the smoothing-length solve, and
+//! the partition-of-unity pass. Pair functions here are pure: positions, H
+//! and weights in, sums out; no MPI, no allocation in the inner loops.
+
+pub mod density;
+pub mod partition_of_unity;

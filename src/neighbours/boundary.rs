@@ -1,0 +1,94 @@
+//! The simulation box and the two boundary kinds. The pair loops are
+//! generic over [`Boundary`], so an open box pays nothing for periodic wrap.
+
+use crate::math::{min_image, Vec3};
+
+/// The box of a run: `[lo, lo + size)`; periodic or open.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimBox {
+    /// Lower corner.
+    pub lo: Vec3,
+    /// Edge lengths.
+    pub size: Vec3,
+    /// Periodic in all three directions, or open (vacuum) boundaries.
+    pub periodic: bool,
+}
+
+impl SimBox {
+    /// Volume.
+    pub fn volume(&self) -> f64 {
+        self.size[0] * self.size[1] * self.size[2]
+    }
+
+    /// Length of the diagonal.
+    pub fn diagonal(&self) -> f64 {
+        crate::math::norm(self.size)
+    }
+
+    /// The smallest edge.
+    pub fn min_edge(&self) -> f64 {
+        self.size[0].min(self.size[1]).min(self.size[2])
+    }
+
+    /// True for a cube (`BoxSize` is then written as a scalar).
+    pub fn is_cube(&self) -> bool {
+        self.size[0] == self.size[1] && self.size[1] == self.size[2]
+    }
+
+    /// The bounding box of a set of positions (open boundaries), padded by a
+    /// relative `1e-9` so that every particle lies strictly inside.
+    pub fn bounding(pos: &[Vec3]) -> SimBox {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for p in pos {
+            for d in 0..3 {
+                lo[d] = lo[d].min(p[d]);
+                hi[d] = hi[d].max(p[d]);
+            }
+        }
+        let mut size = [0.0; 3];
+        for d in 0..3 {
+            let span = (hi[d] - lo[d]).max(1e-300);
+            let pad = 1e-9 * span.max(lo[d].abs()).max(hi[d].abs()).max(1e-300);
+            lo[d] -= pad;
+            size[d] = hi[d] + pad - lo[d];
+        }
+        SimBox {
+            lo,
+            size,
+            periodic: false,
+        }
+    }
+}
+
+/// How a coordinate difference x_b − x_a becomes a pair separation.
+pub trait Boundary: Copy + Send + Sync {
+    /// The separation along dimension `d` of a difference `dx` of two
+    /// positions inside the box.
+    fn separation(&self, dx: f64, d: usize) -> f64;
+}
+
+/// Open (vacuum) boundaries: the difference itself.
+#[derive(Debug, Clone, Copy)]
+pub struct Open;
+
+impl Boundary for Open {
+    #[inline(always)]
+    fn separation(&self, dx: f64, _d: usize) -> f64 {
+        dx
+    }
+}
+
+/// Periodic box: the minimum image of the difference.
+#[derive(Debug, Clone, Copy)]
+pub struct Periodic {
+    /// Box edge lengths.
+    pub size: Vec3,
+}
+
+impl Boundary for Periodic {
+    #[inline(always)]
+    fn separation(&self, dx: f64, d: usize) -> f64 {
+        min_image(dx, self.size[d])
+    }
+}

@@ -1,0 +1,14 @@
+//! Neighbour search: a kiddo k-d tree over the particles, periodic images,
+//! and candidate sets shared by compact groups of particles (DESIGN.md §3:
+//! one query per group, then dense loops over the shared candidates).
+
+mod boundary;
+mod candidates;
+mod tree;
+
+#[cfg(test)]
+mod tests;
+
+pub use boundary::{Boundary, Open, Periodic, SimBox};
+pub use candidates::Candidates;
+pub use tree::NeighbourTree;

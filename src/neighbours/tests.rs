@@ -1,0 +1,101 @@
+//! Tree neighbour search against brute force, periodic and open, with
+//! query points near edges and corners.
+
+use super::*;
+use crate::math::{norm2, Vec3};
+
+fn xorshift(seed: u64) -> impl FnMut() -> f64 {
+    let mut s = seed | 1;
+    move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+fn brute<B: Boundary>(bnd: &B, pos: &[Vec3], c: Vec3, r: f64) -> Vec<u32> {
+    (0..pos.len() as u32)
+        .filter(|&i| {
+            let p = pos[i as usize];
+            let d = [
+                bnd.separation(p[0] - c[0], 0),
+                bnd.separation(p[1] - c[1], 1),
+                bnd.separation(p[2] - c[2], 2),
+            ];
+            norm2(d) <= r * r
+        })
+        .collect()
+}
+
+fn queries(size: Vec3) -> Vec<Vec3> {
+    let mut q = vec![
+        [0.0, 0.0, 0.0],
+        [size[0] * 0.999, size[1] * 0.999, size[2] * 0.999],
+        [0.0, size[1] * 0.5, size[2] * 0.999],
+        [size[0] * 0.5, 0.001, size[2] * 0.5],
+    ];
+    let mut rnd = xorshift(99);
+    for _ in 0..40 {
+        q.push([rnd() * size[0], rnd() * size[1], rnd() * size[2]]);
+    }
+    q
+}
+
+fn compare<B: Boundary>(bnd: &B, sim_box: SimBox, pos: &[Vec3]) {
+    let tree = NeighbourTree::build(pos, &sim_box);
+    for c in queries(sim_box.size) {
+        for &r in &[0.01, 0.07, 0.2, 0.24] {
+            let mut got = Vec::new();
+            tree.within(c, r, &mut got);
+            got.sort_unstable();
+            let want = brute(bnd, pos, c, r);
+            // The tree may add points exactly on the sphere (inclusive
+            // bound); none may be missing and none may be far outside.
+            for w in &want {
+                assert!(got.binary_search(w).is_ok(), "missing {w} at {c:?} r {r}");
+            }
+            assert!(got.windows(2).all(|w| w[0] != w[1]), "duplicate item");
+            assert_eq!(got.len(), want.len(), "at {c:?} r {r}");
+        }
+    }
+}
+
+#[test]
+fn tree_matches_brute_force_periodic() {
+    let mut rnd = xorshift(7);
+    let size = [1.0, 0.5, 0.5];
+    let pos: Vec<Vec3> = (0..4000)
+        .map(|_| [rnd() * size[0], rnd() * size[1], rnd() * size[2]])
+        .collect();
+    let sim_box = SimBox {
+        lo: [0.0; 3],
+        size,
+        periodic: true,
+    };
+    compare(&Periodic { size }, sim_box, &pos);
+}
+
+#[test]
+fn tree_matches_brute_force_open() {
+    let mut rnd = xorshift(11);
+    let pos: Vec<Vec3> = (0..4000).map(|_| [rnd(), rnd(), rnd()]).collect();
+    let sim_box = SimBox::bounding(&pos);
+    compare(&Open, sim_box, &pos);
+}
+
+#[test]
+fn radius_past_half_box_returns_everything_once() {
+    let mut rnd = xorshift(3);
+    let pos: Vec<Vec3> = (0..500).map(|_| [rnd(), rnd(), rnd()]).collect();
+    let sim_box = SimBox {
+        lo: [0.0; 3],
+        size: [1.0; 3],
+        periodic: true,
+    };
+    let tree = NeighbourTree::build(&pos, &sim_box);
+    let mut got = Vec::new();
+    tree.within([0.5; 3], 0.6, &mut got);
+    got.sort_unstable();
+    assert_eq!(got, (0..500).collect::<Vec<u32>>());
+}
