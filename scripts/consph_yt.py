@@ -116,14 +116,11 @@ def load_pynbody(path, **kwargs):
         warnings.simplefilter("ignore", RuntimeWarning)
         warnings.filterwarnings("ignore", message="Unable to infer units")
         snap = pynbody.load(str(path), **kwargs)
-    units = meta["Units"]
-    header = meta["Header"]
+    units, header = meta["Units"], meta["Header"]
     if "UnitTime_in_s" in units and "Time" in header:
-        snap.properties["time"] = float(header["Time"]) * float(units["UnitTime_in_s"]) \
-            * pynbody.units.s
-    if "BoxSize" in header and "UnitLength_in_cm" in units:
-        box = np.asarray(header["BoxSize"], dtype=float)
-        if box.size == 1:
-            snap.properties["boxsize"] = float(box.reshape(-1)[0]) * float(units["UnitLength_in_cm"]) \
-                * pynbody.units.cm
+        t_s = float(header["Time"]) * float(units["UnitTime_in_s"])
+        snap.properties["time"] = t_s * pynbody.units.s
+    box = np.asarray(header.get("BoxSize", []), dtype=float).reshape(-1)
+    if box.size == 1 and "UnitLength_in_cm" in units:
+        snap.properties["boxsize"] = box[0] * float(units["UnitLength_in_cm"]) * pynbody.units.cm
     return snap

@@ -2,9 +2,10 @@
 """Partition-of-unity experiment: how sigma(M0) falls with neighbour number n.
 
 For each particle distribution (``random``: Poisson, ``halton``: low
-discrepancy) and n = n_min, 2 n_min, ..., n_max, runs the density-only scene
-``problems/partition_of_unity.toml`` with N particles, reads mean and standard
-deviation of M0 from the step-0 row of ``diagnostics.csv``, and:
+discrepancy) and n = n_min, 2 n_min, ..., n_max (64 ... 2048 by default),
+runs the density-only scene ``problems/partition_of_unity.toml`` with N
+particles (64^3 by default), reads mean and standard deviation of M0 from the
+step-0 row of ``diagnostics.csv``, and:
 
 - writes ``OUT/pou_scaling.csv`` (distribution, n, sigma_m0, mean_m0, seconds);
 - fits the slope of log sigma(M0) against log n over [fit_min, fit_max]
@@ -13,9 +14,10 @@ deviation of M0 from the step-0 row of ``diagnostics.csv``, and:
   prints PASS/FAIL per check (exit 1 on a FAIL with ``--check``);
 - plots sigma(M0) against n with reference slopes into ``OUT/pou_scaling.png``.
 
-Example::
+Example (about 2 minutes at the default N = 64^3 on 2 cores)::
 
-    .venv/bin/python scripts/pou_scaling.py --n-particles 32768 --check
+    .venv/bin/python scripts/pou_scaling.py --check
+    .venv/bin/python scripts/pou_scaling.py --n-particles 32768 --mpirun "mpirun -n 2" --threads 1
 """
 
 from __future__ import annotations
@@ -80,12 +82,16 @@ def write_csv(rows, path: Path) -> None:
 
 
 def slopes(rows, fit_min, fit_max) -> dict:
-    """Fitted slope of log sigma(M0) vs log n per distribution."""
+    """Fitted slope of log sigma(M0) vs log n per distribution (NaN when
+    fewer than two runs lie in [fit_min, fit_max])."""
     out = {}
     for dist in sorted({r["distribution"] for r in rows}):
         sel = [r for r in rows if r["distribution"] == dist]
-        out[dist] = ct.fit_slope([r["n"] for r in sel], [r["sigma_m0"] for r in sel],
-                                 fit_min, fit_max)
+        try:
+            out[dist] = ct.fit_slope([r["n"] for r in sel], [r["sigma_m0"] for r in sel],
+                                     fit_min, fit_max)
+        except ValueError:  # fewer than two runs in the fit range
+            out[dist] = float("nan")
     return out
 
 
@@ -121,8 +127,8 @@ def plot(rows, path: Path, n_particles: int) -> None:
         n = np.array([r["n"] for r in sel], float)
         s = np.array([r["sigma_m0"] for r in sel], float)
         ax.loglog(n, s, marker + "-", label=dist)
-        power, style, label = refs[dist]  # reference line through the last point
-        ax.loglog(n, s[-1] * (n / n[-1]) ** -power, "k" + style, lw=0.8, label=label)
+        power, style, label = refs[dist]  # reference slope, a little below the data
+        ax.loglog(n, 0.7 * s[-1] * (n / n[-1]) ** -power, "k" + style, lw=0.8, label=label)
     ax.set_xlabel("neighbour number n")
     ax.set_ylabel(r"$\sigma(M_0)$")
     ax.set_title(f"Partition of unity, N = {n_particles}")
@@ -137,7 +143,8 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--n-particles", type=int, default=64 ** 3, help="N (default 64^3)")
-    p.add_argument("--n-min", type=int, default=32)
+    p.add_argument("--n-min", type=int, default=64,
+                   help="smallest n (default 64: consph rejects n < 62 for wendland_c4)")
     p.add_argument("--n-max", type=int, default=2048)
     p.add_argument("--fit-min", type=int, default=256)
     p.add_argument("--fit-max", type=int, default=2048)
@@ -154,8 +161,12 @@ def main(argv=None) -> int:
 
     args.out.mkdir(parents=True, exist_ok=True)
     ns = powers_of_two(args.n_min, args.n_max)
-    rows = sweep(args.out, args.n_particles, ns, args.distributions, args.scene,
-                 args.threads, args.mpirun, args.binary)
+    try:
+        rows = sweep(args.out, args.n_particles, ns, args.distributions, args.scene,
+                     args.threads, args.mpirun, args.binary)
+    except (ct.ConsphError, FileNotFoundError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     write_csv(rows, args.out / "pou_scaling.csv")
     print(f"wrote {args.out / 'pou_scaling.csv'}")
     if not args.no_plot:

@@ -2,14 +2,21 @@
 //! neighbour numbers and a partition of unity tracked at every step.
 //!
 //! The module tree follows `DESIGN.md` §1; dependencies point downward only:
+//! `driver` knows the order of a step, pair loops (`hydro`) know nothing of
 //! MPI, `domain` knows nothing of physics.
 #![warn(missing_docs)]
 
+pub mod bench;
 pub mod comm;
+pub mod diagnostics;
 pub mod domain;
+pub mod driver;
 pub mod hydro;
+pub mod io;
 pub mod kernel;
 pub mod math;
 pub mod neighbours;
 pub mod particles;
+pub mod problems;
+pub mod scene;
 pub mod units;

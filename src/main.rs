@@ -1,1 +1,135 @@
-fn main(){}
+//! The `consph` command line (DESIGN.md §5): parse, initialise MPI, set the
+//! threads per rank, hand over to the driver.
+
+use clap::{Args, Parser, Subcommand};
+use consph::comm::Comm;
+use consph::driver::{run, RunOptions};
+use consph::scene::{load_scene, resolve_plan};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "consph", version, about = "Consistent, large-neighbour SPH")]
+struct Cli {
+    /// Threads per rank (default: the cores of the node divided by the ranks
+    /// on it; also CONSPH_THREADS).
+    #[arg(long, global = true)]
+    threads: Option<usize>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scene.
+    Run {
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// Output folder (default output/<scene name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print nothing but errors.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Validate a scene; print the resolved parameters, pipeline and cost.
+    Check {
+        #[command(flatten)]
+        scene: SceneArgs,
+    },
+    /// Write a scene's initial conditions only.
+    Ic {
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// The HDF5 file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Time the hot loops.
+    Bench(consph::bench::BenchArgs),
+}
+
+#[derive(Args)]
+struct SceneArgs {
+    /// The scene file (TOML).
+    scene: PathBuf,
+    /// Override a key: --set section.key=value (a TOML value, or a plain
+    /// string).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+}
+
+fn threads_per_rank(cli: Option<usize>, comm: &Comm) -> Result<usize, String> {
+    if let Some(t) = cli {
+        return if t >= 1 {
+            Ok(t)
+        } else {
+            Err("--threads must be ≥ 1".into())
+        };
+    }
+    if let Ok(s) = std::env::var("CONSPH_THREADS") {
+        return match s.trim().parse::<usize>() {
+            Ok(t) if t >= 1 => Ok(t),
+            _ => Err(format!(
+                "CONSPH_THREADS = {s:?}: expected a whole number ≥ 1"
+            )),
+        };
+    }
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    Ok((cores / comm.ranks_on_node().max(1)).max(1))
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let comm = Comm::init();
+    let result = execute(cli, &comm);
+    let code = match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(msg) => {
+            if comm.is_root() {
+                eprintln!("error: {msg}");
+            }
+            ExitCode::FAILURE
+        }
+    };
+    drop(comm);
+    code
+}
+
+fn execute(cli: Cli, comm: &Comm) -> Result<(), String> {
+    let threads = threads_per_rank(cli.threads, comm)?;
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global()
+        .map_err(|e| format!("cannot start {threads} threads: {e}"))?;
+    match cli.command {
+        Command::Run { scene, out, quiet } => {
+            let plan = resolve_plan(load_scene(&scene.scene, &scene.sets)?)?;
+            let out_dir = out.unwrap_or_else(|| PathBuf::from("output").join(&plan.name));
+            if comm.is_root() && !quiet {
+                eprint!("{}", plan.summary(comm.size(), threads));
+            }
+            let opts = RunOptions {
+                out_dir,
+                verbose: !quiet && comm.is_root(),
+            };
+            let summary = run(&plan, comm, &opts)?;
+            if opts.verbose {
+                eprint!("{}", summary.report());
+            }
+            Ok(())
+        }
+        Command::Check { scene } => {
+            let plan = resolve_plan(load_scene(&scene.scene, &scene.sets)?)?;
+            if comm.is_root() {
+                print!("{}", plan.describe(comm.size(), threads));
+            }
+            Ok(())
+        }
+        Command::Ic { scene, out } => {
+            let plan = resolve_plan(load_scene(&scene.scene, &scene.sets)?)?;
+            consph::driver::write_initial_conditions(&plan, comm, &out)
+        }
+        Command::Bench(args) => consph::bench::run(&args, threads),
+    }
+}

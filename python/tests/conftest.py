@@ -1,6 +1,6 @@
 """Shared fixtures: the consph binary, and small snapshots made by running it.
 
-Each case in :data:`CASES` is run once per session (on first use) into a
+Each case in snapshot_util.CASES (and KERNEL_CASES) is run once per session (on first use) into a
 temporary directory; tests get a :class:`Case` with its paths and settings.
 A missing binary or scene is a test *failure* with a clear message, never a
 skip. Set ``CONSPH_BINARY`` to test another build.
@@ -9,7 +9,7 @@ skip. Set ``CONSPH_BINARY`` to test another build.
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -18,17 +18,7 @@ SCRIPTS = Path(__file__).resolve().parents[2] / "scripts"
 sys.path.insert(0, str(SCRIPTS))
 
 import consph_tools as ct  # noqa: E402
-
-N_SMALL = 4096
-N_NEIGH = 128
-PC_CM, MSUN_G = 3.086e18, 1.989e33
-
-#: name -> --set overrides for the small snapshots (all halton, N = 4096, n = 128).
-CASES = {
-    "periodic": {},
-    "open": {"initial_conditions.boundary": "open"},
-    "cgs": {"units.length_cm": PC_CM, "units.mass_g": MSUN_G},
-}
+from snapshot_util import CASES, KERNEL_CASES, N_NEIGH, N_SMALL  # noqa: E402
 
 
 @dataclass
@@ -40,7 +30,6 @@ class Case:
     out: Path
     n_particles: int = N_SMALL
     n_neigh: int = N_NEIGH
-    extra: dict = field(default_factory=dict)
 
     @property
     def snapshot(self) -> Path:
@@ -90,7 +79,7 @@ def make_case(scene, tmp_path_factory):
 
     def make(name: str) -> Case:
         if name not in done:
-            sets = small_sets(CASES[name])
+            sets = small_sets({**CASES, **KERNEL_CASES}[name])
             out = tmp_path_factory.mktemp(f"case_{name}")
             ct.run(scene, out, sets, timeout=600)
             for path in (out / "snapshot_0000.hdf5", out / "diagnostics.csv"):

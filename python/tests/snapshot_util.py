@@ -7,6 +7,18 @@ import numpy as np
 
 CONV = "Conversion factor to CGS (not including cosmological corrections)"
 G_CGS = 6.6743e-8  # CODATA 2018
+N_SMALL = 4096  # particles in the small test snapshots
+N_NEIGH = 128  # their neighbour number
+PC_CM, MSUN_G = 3.086e18, 1.989e33  # the cgs case's units
+
+#: name -> --set overrides for the small snapshots (all halton, N = 4096, n = 128).
+CASES = {
+    "periodic": {},
+    "open": {"initial_conditions.boundary": "open"},
+    "cgs": {"units.length_cm": PC_CM, "units.mass_g": MSUN_G},
+}
+#: further cases, used by test_brute_force only.
+KERNEL_CASES = {k: {"sph.kernel": k} for k in ("wendland_c2", "wendland_c6")}
 
 
 def value(attr):

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import consph_tools as ct
-from conftest import MSUN_G, N_NEIGH, N_SMALL, PC_CM
-from snapshot_util import CONV, G_CGS, attr_dtype, box_volume, number, text, units
+from snapshot_util import (CONV, G_CGS, MSUN_G, N_NEIGH, N_SMALL, PC_CM, attr_dtype,
+                           box_volume, by_id, number, text, units)
 
 #: dataset -> (shape after N, dtype kind+size, conversion factor as f(units))
 DATASETS = {
@@ -59,7 +59,7 @@ def test_header(case):
         info = h5py.check_string_dtype(code_type)
         assert info is not None and info.length is not None, \
             f"Code must be a fixed-length string, is {code_type}"
-        assert text(h.attrs["Code"]).rstrip("\0") == "consph"
+        assert text(h.attrs["Code"]).rstrip("\0").split()[0] == "consph"
         if not case.is_open:
             assert np.shape(h.attrs["BoxSize"]) == (), "BoxSize must be scalar for a cube"
             assert float(h.attrs["BoxSize"]) == 1.0
@@ -142,21 +142,29 @@ def test_particle_values(case):
     assert np.all(np.isfinite(g["PartitionOfUnity"]))
     if not case.is_open:
         assert np.all((g["Coordinates"] >= 0) & (g["Coordinates"] < 1.0))
-        assert abs(g["Density"].mean() - 1) < 1e-2, g["Density"].mean()
+        # SPH density is biased high by the self term m W(0, H) = 20.6 rho / n
+        # (C4) on irregular particles: +4.7 % for these halton ones at n = 128,
+        # +16 % for Poisson ones; test_brute_force checks the values exactly.
+        assert abs(g["Density"].mean() - 1) < 0.1, g["Density"].mean()
         assert abs(g["PartitionOfUnity"].mean() - 1) < 1e-2, g["PartitionOfUnity"].mean()
         assert g["NeighbourCount"].mean() == pytest.approx(N_NEIGH, rel=0.1)
 
 
-def test_open_box_interior_density(make_case):
-    """Away from the faces of an open box the density is the periodic one."""
-    case = make_case("open")
-    x, rho, H = (gas(case, k) for k in ("Coordinates", "Density", "SmoothingLength"))
-    margin = H.max()
-    inner = np.all((x > margin) & (x < 1 - margin), axis=1)
+def test_open_box_interior_matches_periodic(make_case):
+    """An open box has the periodic box's particles; where a particle's kernel
+    does not reach a face, its density and H are the periodic ones."""
+    periodic, opened = make_case("periodic"), make_case("open")
+    ids_p, x_p, rho_p, H_p = by_id(*(gas(periodic, k) for k in (
+        "ParticleIDs", "Coordinates", "Density", "SmoothingLength")))
+    ids_o, x_o, rho_o, H_o = by_id(*(gas(opened, k) for k in (
+        "ParticleIDs", "Coordinates", "Density", "SmoothingLength")))
+    assert np.array_equal(ids_p, ids_o) and np.array_equal(x_p, x_o)
+    inner = np.all((x_o > H_o[:, None]) & (x_o < 1 - H_o[:, None]), axis=1)
     assert inner.sum() > 100, "too few interior particles to test"
-    assert abs(rho[inner].mean() - 1) < 2e-2, rho[inner].mean()
-    edge = np.any((x < 0.02) | (x > 0.98), axis=1)
-    assert rho[edge].mean() < 0.9, "open box: edge particles should miss neighbours"
+    assert np.allclose(rho_o[inner], rho_p[inner], rtol=1e-9)
+    assert np.allclose(H_o[inner], H_p[inner], rtol=1e-9)
+    edge = np.any((x_o < 0.02) | (x_o > 0.98), axis=1)
+    assert rho_o[edge].mean() < 0.9 * rho_p[edge].mean(), "edges should miss neighbours"
 
 
 def test_smoothing_length_relation(case):

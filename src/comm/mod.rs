@@ -144,8 +144,7 @@ impl Comm {
         let displs = displacements(&counts);
         let mut out = vec![0.0; total];
         {
-            let mut part =
-                mpi::datatype::PartitionMut::new(&mut out[..], &counts[..], &displs[..]);
+            let mut part = mpi::datatype::PartitionMut::new(&mut out[..], &counts[..], &displs[..]);
             self.world.all_gather_varcount_into(local, &mut part);
         }
         out

@@ -23,15 +23,19 @@ impl Group {
     }
 }
 
-/// Splits particles sorted by key into octree leaves of at most `max_size`
-/// members (fewer only where keys coincide to the last bit).
+/// Splits particles sorted by key into leaves of at most `max_size`
+/// members (more only where keys coincide to the last bit). Each split
+/// halves a key range at its next bit, so the leaves are the cells of a
+/// binary space partition that cycles through x, y and z: boxes of aspect
+/// ratio at most 2, and group sizes controlled to a factor 2 rather than
+/// the octree's 8.
 pub fn build_groups(keys: &[u64], pos: &[Vec3], max_size: usize) -> Vec<Group> {
     let mut groups = Vec::with_capacity(keys.len() / max_size.max(1) * 2 + 1);
     split(keys, 0, keys.len(), 63, max_size.max(1), &mut groups, pos);
     groups
 }
 
-/// Recursive octree split of `keys[start..end]`, all of which agree above
+/// Recursive binary split of `keys[start..end]`, all of which agree above
 /// bit `shift`.
 fn split(
     keys: &[u64],
@@ -49,17 +53,10 @@ fn split(
         out.push(make_group(start, end, pos));
         return;
     }
-    let child_shift = shift - 3;
-    let mut lo = start;
-    for octant in 0..8u64 {
-        let hi = if octant == 7 {
-            end
-        } else {
-            lo + keys[lo..end].partition_point(|&k| ((k >> child_shift) & 7) <= octant)
-        };
-        split(keys, lo, hi, child_shift, max_size, out, pos);
-        lo = hi;
-    }
+    let bit = shift - 1;
+    let mid = start + keys[start..end].partition_point(|&k| (k >> bit) & 1 == 0);
+    split(keys, start, mid, bit, max_size, out, pos);
+    split(keys, mid, end, bit, max_size, out, pos);
 }
 
 fn make_group(start: usize, end: usize, pos: &[Vec3]) -> Group {
@@ -123,7 +120,7 @@ mod tests {
                 let d = norm([p[0] - g.centre[0], p[1] - g.centre[1], p[2] - g.centre[2]]);
                 assert!(d <= g.extent);
             }
-            // An octree leaf of ≤ 32 of 5000 uniform points is a small cell.
+            // A leaf of ≤ 32 of 5000 uniform points is a small cell.
             assert!(g.extent < 0.25, "extent {}", g.extent);
         }
         assert_eq!(next, n);

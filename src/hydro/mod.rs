@@ -3,4 +3,5 @@
 //! and weights in, sums out; no MPI, no allocation in the inner loops.
 
 pub mod density;
+pub mod params;
 pub mod partition_of_unity;

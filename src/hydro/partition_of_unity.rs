@@ -98,8 +98,9 @@ pub fn moments<K: Kernel, B: Boundary>(
     }
 }
 
-/// Per-particle M0 (stored in `parts.m0`), and G and M1 returned, for every
-/// particle; needs final H and ρ. Returns the kernel evaluations done.
+/// The moments of the members of `groups` (in group order), with M0 also
+/// stored in `parts.m0`; needs final H and ρ of all particles. Returns the
+/// kernel evaluations done too.
 pub fn partition_of_unity<K: Kernel, B: Boundary>(
     bnd: &B,
     parts: &mut Particles,
@@ -114,17 +115,19 @@ pub fn partition_of_unity<K: Kernel, B: Boundary>(
             || (Candidates::default(), PairScratch::default()),
             |(cand, scratch), g| {
                 let h_max = p.h[g.range()].iter().copied().fold(0.0, f64::max);
-                cand.gather(tree, g.centre, g.extent + h_max, &p.pos, &p.id, &volume);
+                cand.gather(tree, g.centre, g.extent + h_max, &p.pos, &volume);
                 g.range()
                     .map(|i| moments::<K, B>(bnd, p.pos[i], p.h[i], cand, scratch))
                     .collect()
             },
         )
         .collect();
+    for (g, m) in groups.iter().zip(&per_group) {
+        for (dst, mi) in parts.m0[g.range()].iter_mut().zip(m) {
+            *dst = mi.m0;
+        }
+    }
     let all: Vec<Moments> = per_group.into_iter().flatten().collect();
     let pairs = all.iter().map(|m| m.count as u64).sum();
-    for (m0, m) in parts.m0.iter_mut().zip(&all) {
-        *m0 = m.m0;
-    }
     (all, pairs)
 }

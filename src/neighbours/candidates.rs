@@ -2,16 +2,17 @@
 //!
 //! One tree query per group (radius = the group's extent plus the largest H
 //! its particles need) yields a superset of every member's neighbours. The
-//! candidates are sorted by particle ID and packed as structure-of-arrays,
-//! so that the per-particle loops over them are dense, vectorisable, and sum
-//! their terms in an order that depends on neither the tree, the thread
-//! count nor (later) the split over ranks: a sum over the members of a
-//! fixed set taken in ID order gives the same bits wherever it is computed.
+//! candidates come in particle index order, which is (Morton key, ID)
+//! order, and are packed as structure-of-arrays, so that the per-particle
+//! loops over them are dense, vectorisable, and sum their terms in an order
+//! that depends on neither the tree nor the thread count: a sum over the
+//! members of a fixed set taken in a fixed total order gives the same bits
+//! wherever it is computed.
 
 use super::NeighbourTree;
 use crate::math::Vec3;
 
-/// Positions and one weight per candidate, sorted by particle ID.
+/// Positions and one weight per candidate, in index order.
 #[derive(Debug, Default, Clone)]
 pub struct Candidates {
     /// x coordinates.
@@ -26,8 +27,6 @@ pub struct Candidates {
     pub index: Vec<u32>,
     /// The radius about `centre` that these candidates cover.
     pub radius: f64,
-    scratch: Vec<(u64, u32)>,
-    found: Vec<u32>,
 }
 
 impl Candidates {
@@ -41,25 +40,18 @@ impl Candidates {
         self.index.is_empty()
     }
 
-    /// Fills the set with every particle within `radius` of `centre`,
-    /// sorted by ID, with weights `weight[index]`.
+    /// Fills the set with every particle within `radius` of `centre`, in
+    /// index order, with weights `weight[index]`.
     pub fn gather(
         &mut self,
         tree: &NeighbourTree,
         centre: Vec3,
         radius: f64,
         pos: &[Vec3],
-        ids: &[u64],
         weight: &[f64],
     ) {
-        self.found.clear();
-        tree.within(centre, radius, &mut self.found);
-        self.scratch.clear();
-        self.scratch
-            .extend(self.found.iter().map(|&i| (ids[i as usize], i)));
-        self.scratch.sort_unstable();
         self.index.clear();
-        self.index.extend(self.scratch.iter().map(|&(_, i)| i));
+        tree.within(centre, radius, pos, &mut self.index);
         self.radius = radius;
         self.refill(pos, weight);
     }

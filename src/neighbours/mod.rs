@@ -4,6 +4,7 @@
 
 mod boundary;
 mod candidates;
+mod params;
 mod tree;
 
 #[cfg(test)]
@@ -11,4 +12,5 @@ mod tests;
 
 pub use boundary::{Boundary, Open, Periodic, SimBox};
 pub use candidates::Candidates;
+pub use params::{default_n, NeighbourParams, Scaling};
 pub use tree::NeighbourTree;

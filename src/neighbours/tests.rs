@@ -2,6 +2,7 @@
 //! query points near edges and corners.
 
 use super::*;
+use crate::domain::{build_groups, sort_order};
 use crate::math::{norm2, Vec3};
 
 fn xorshift(seed: u64) -> impl FnMut() -> f64 {
@@ -42,20 +43,34 @@ fn queries(size: Vec3) -> Vec<Vec3> {
     q
 }
 
+/// Positions in key order, and the tree over their groups.
+fn sorted_tree(pos: &[Vec3], sim_box: &SimBox, group_size: usize) -> (Vec<Vec3>, NeighbourTree) {
+    let ids: Vec<u64> = (0..pos.len() as u64).collect();
+    let (keys, order) = sort_order(pos, &ids, sim_box);
+    let sorted: Vec<Vec3> = order.iter().map(|&i| pos[i]).collect();
+    let groups = build_groups(&keys, &sorted, group_size);
+    (sorted, NeighbourTree::build(&groups, sim_box))
+}
+
 fn compare<B: Boundary>(bnd: &B, sim_box: SimBox, pos: &[Vec3]) {
-    let tree = NeighbourTree::build(pos, &sim_box);
+    for group_size in [1, 7, 32] {
+        let (pos, tree) = sorted_tree(pos, &sim_box, group_size);
+        compare_tree(bnd, &sim_box, &pos, &tree);
+    }
+}
+
+fn compare_tree<B: Boundary>(bnd: &B, sim_box: &SimBox, pos: &[Vec3], tree: &NeighbourTree) {
     for c in queries(sim_box.size) {
         for &r in &[0.01, 0.07, 0.2, 0.24] {
             let mut got = Vec::new();
-            tree.within(c, r, &mut got);
-            got.sort_unstable();
+            tree.within(c, r, pos, &mut got);
+            assert!(got.windows(2).all(|w| w[0] < w[1]), "not in index order");
             let want = brute(bnd, pos, c, r);
             // The tree may add points exactly on the sphere (inclusive
             // bound); none may be missing and none may be far outside.
             for w in &want {
                 assert!(got.binary_search(w).is_ok(), "missing {w} at {c:?} r {r}");
             }
-            assert!(got.windows(2).all(|w| w[0] != w[1]), "duplicate item");
             assert_eq!(got.len(), want.len(), "at {c:?} r {r}");
         }
     }
@@ -93,9 +108,8 @@ fn radius_past_half_box_returns_everything_once() {
         size: [1.0; 3],
         periodic: true,
     };
-    let tree = NeighbourTree::build(&pos, &sim_box);
+    let (pos, tree) = sorted_tree(&pos, &sim_box, 16);
     let mut got = Vec::new();
-    tree.within([0.5; 3], 0.6, &mut got);
-    got.sort_unstable();
+    tree.within([0.5; 3], 0.6, &pos, &mut got);
     assert_eq!(got, (0..500).collect::<Vec<u32>>());
 }

@@ -1,68 +1,137 @@
-//! A thin wrapper over kiddo's immutable k-d tree.
+//! The neighbour tree: a kiddo k-d tree over the centres of the compact
+//! particle groups (octree leaves in key order), each group knowing its
+//! index range and extent.
+//!
+//! A query for all particles within `radius` of a point asks kiddo for the
+//! groups whose bounding sphere can reach it, then filters their particles
+//! by distance. The tree is small (N / group size points), a query costs a
+//! few dozen tree results instead of thousands, and the particles come out
+//! as contiguous index ranges, in index order. The particle arrays are kept
+//! in (Morton key, ID) order, a total order that does not depend on the
+//! tree, the threads or the ranks, so sums over candidates in that order
+//! are reproducible bit for bit.
 
-use super::SimBox;
+use super::{Boundary, Open, Periodic, SimBox};
+use crate::domain::Group;
 use crate::math::Vec3;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 
-/// A k-d tree over a set of positions; items are indices into that set.
+/// Groups and a k-d tree over their centres.
 pub struct NeighbourTree {
     tree: ImmutableKdTree<f64, 3>,
-    n: usize,
+    groups: Vec<Group>,
+    max_extent: f64,
+    n_particles: usize,
     box_size: Option<Vec3>,
 }
 
 impl NeighbourTree {
-    /// Builds the tree. Positions of a periodic box must lie in `[0, L)`,
-    /// relative to the box's lower corner (which is then the origin).
-    pub fn build(pos: &[Vec3], sim_box: &SimBox) -> NeighbourTree {
-        let tree = ImmutableKdTree::new_from_slice(pos).expect("k-d tree construction");
+    /// Builds the tree over `groups`, which partition the particles. In a
+    /// periodic box, positions lie in `[0, L)`.
+    pub fn build(groups: &[Group], sim_box: &SimBox) -> NeighbourTree {
+        let centres: Vec<Vec3> = groups.iter().map(|g| g.centre).collect();
+        let tree = ImmutableKdTree::new_from_slice(&centres).expect("k-d tree construction");
         NeighbourTree {
             tree,
-            n: pos.len(),
+            groups: groups.to_vec(),
+            max_extent: groups.iter().map(|g| g.extent).fold(0.0, f64::max),
+            n_particles: groups.last().map_or(0, |g| g.end),
             box_size: sim_box.periodic.then_some(sim_box.size),
         }
     }
 
-    /// Number of points.
+    /// Number of particles covered.
     pub fn len(&self) -> usize {
-        self.n
+        self.n_particles
     }
 
-    /// True when the tree holds no point.
+    /// True when there is no particle.
     pub fn is_empty(&self) -> bool {
-        self.n == 0
+        self.n_particles == 0
     }
 
-    /// Appends to `out` the index of every point within `radius` of
-    /// `centre` (periodic images included), each once, in no defined order.
-    /// In a periodic box a radius of half the smallest edge or more would
-    /// meet one point through two images: then every point is returned.
-    pub fn within(&self, centre: Vec3, radius: f64, out: &mut Vec<u32>) {
-        let r2 = radius * radius;
+    /// Appends to `out`, in ascending index order, every particle within
+    /// `radius` of `centre` (periodic images included), each once. In a
+    /// periodic box, a radius of half the smallest edge or more would meet
+    /// one particle through two images: then every particle is returned.
+    pub fn within(&self, centre: Vec3, radius: f64, pos: &[Vec3], out: &mut Vec<u32>) {
         match self.box_size {
             Some(size) => {
-                let min_edge = size[0].min(size[1]).min(size[2]);
-                if radius >= 0.5 * min_edge {
-                    out.extend(0..self.n as u32);
+                if radius >= 0.5 * size[0].min(size[1]).min(size[2]) {
+                    out.extend(0..self.n_particles as u32);
                     return;
                 }
-                let found = self
-                    .tree
-                    .query(&centre)
-                    .periodic_boundary_condition(&size)
-                    .within::<SquaredEuclidean<f64>>(r2)
-                    .unsorted()
-                    .execute();
-                out.extend(found.into_iter().map(|r| r.item));
+                self.collect(&Periodic { size }, centre, radius, pos, out)
             }
-            None => {
-                let found = self
-                    .tree
-                    .query(&centre)
-                    .within::<SquaredEuclidean<f64>>(r2)
-                    .unsorted()
-                    .execute();
-                out.extend(found.into_iter().map(|r| r.item));
+            None => self.collect(&Open, centre, radius, pos, out),
+        }
+    }
+
+    fn collect<B: Boundary>(
+        &self,
+        bnd: &B,
+        centre: Vec3,
+        radius: f64,
+        pos: &[Vec3],
+        out: &mut Vec<u32>,
+    ) {
+        let reach = radius + self.max_extent;
+        let query = self.tree.query(&centre);
+        let found = match self.box_size {
+            Some(size) if reach < 0.5 * size[0].min(size[1]).min(size[2]) => query
+                .periodic_boundary_condition(&size)
+                .within::<SquaredEuclidean<f64>>(reach * reach)
+                .unsorted()
+                .execute(),
+            // A reach past half the box meets groups through two images:
+            // scan every group instead (the filter below is exact).
+            Some(_) => {
+                return self.filter(bnd, centre, radius, 0..self.groups.len(), pos, out);
+            }
+            None => query
+                .within::<SquaredEuclidean<f64>>(reach * reach)
+                .unsorted()
+                .execute(),
+        };
+        let mut hits: Vec<u32> = found
+            .into_iter()
+            .filter(|r| {
+                let e = radius + self.groups[r.item as usize].extent;
+                r.distance <= e * e
+            })
+            .map(|r| r.item)
+            .collect();
+        hits.sort_unstable();
+        self.filter(
+            bnd,
+            centre,
+            radius,
+            hits.into_iter().map(|g| g as usize),
+            pos,
+            out,
+        )
+    }
+
+    /// Particles of the given groups (ascending) within `radius`.
+    fn filter<B: Boundary>(
+        &self,
+        bnd: &B,
+        centre: Vec3,
+        radius: f64,
+        groups: impl Iterator<Item = usize>,
+        pos: &[Vec3],
+        out: &mut Vec<u32>,
+    ) {
+        let r2 = radius * radius;
+        for gi in groups {
+            let g = &self.groups[gi];
+            for (i, p) in pos[g.range()].iter().enumerate() {
+                let dx = bnd.separation(p[0] - centre[0], 0);
+                let dy = bnd.separation(p[1] - centre[1], 1);
+                let dz = bnd.separation(p[2] - centre[2], 2);
+                if dx * dx + dy * dy + dz * dz <= r2 {
+                    out.push((g.start + i) as u32);
+                }
             }
         }
     }

@@ -101,7 +101,12 @@ pub enum DensityError {
 impl fmt::Display for DensityError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            DensityError::TooFewNeighbours { id, h_max, n_eff, n_target } => write!(
+            DensityError::TooFewNeighbours {
+                id,
+                h_max,
+                n_eff,
+                n_target,
+            } => write!(
                 f,
                 "particle {id}: even at the largest allowed smoothing length H = {h_max:.6e} \
                  (half the smallest periodic box edge, or twice an open box's diagonal) its \
@@ -211,7 +216,7 @@ fn solve_group<K: Kernel, B: Boundary>(
         let need = g.extent + h_needed;
         if need > cand.radius || need * QUERY_MARGIN * QUERY_MARGIN < cand.radius {
             let radius = need * QUERY_MARGIN;
-            cand.gather(tree, g.centre, radius, &p.pos, &p.id, &p.mass);
+            cand.gather(tree, g.centre, radius, &p.pos, &p.mass);
             out.report.queries += 1;
         }
         for (k, m) in members.iter_mut().enumerate() {

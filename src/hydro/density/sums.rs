@@ -7,6 +7,8 @@ use crate::neighbours::{Boundary, Candidates};
 /// Per-thread buffers of the two-phase pair loop.
 #[derive(Debug, Default, Clone)]
 pub struct PairScratch {
+    /// Squared distances of all candidates.
+    pub all: Vec<f64>,
     /// Squared distances of the candidates inside the support.
     pub r2: Vec<f64>,
     /// Their weights.
@@ -27,10 +29,11 @@ pub struct DensitySums {
     pub count: u32,
 }
 
-/// Phase 1 of every pair loop: squared separations from `xa` of the
-/// candidates, kept (with their weights, in candidate order) where r < H.
-/// The store is unconditional and the cursor advances by the comparison, so
-/// the loop has no branch to mispredict.
+/// Phase 1 of every pair loop: the candidates inside the support of a
+/// particle at `xa`, as squared separations and weights in candidate order.
+/// The separations are computed in one dense (vectorised) loop; the
+/// selection then stores unconditionally and advances its cursor by the
+/// comparison, so neither loop has a branch to mispredict.
 #[inline]
 pub fn select_inside<B: Boundary>(
     bnd: &B,
@@ -40,18 +43,24 @@ pub fn select_inside<B: Boundary>(
     out: &mut PairScratch,
 ) -> usize {
     let n = c.len();
+    out.all.resize(n, 0.0);
     out.r2.resize(n + 1, 0.0);
     out.w.resize(n + 1, 0.0);
+    let all = &mut out.all[..n];
+    let (xs, ys, zs) = (&c.x[..n], &c.y[..n], &c.z[..n]);
+    for j in 0..n {
+        let dx = bnd.separation(xs[j] - xa[0], 0);
+        let dy = bnd.separation(ys[j] - xa[1], 1);
+        let dz = bnd.separation(zs[j] - xa[2], 2);
+        all[j] = dx * dx + dy * dy + dz * dz;
+    }
     let h2 = h * h;
-    let (r2s, ws) = (&mut out.r2[..], &mut out.w[..]);
+    let (r2s, ws, cw) = (&mut out.r2[..], &mut out.w[..], &c.w[..n]);
     let mut k = 0;
     for j in 0..n {
-        let dx = bnd.separation(c.x[j] - xa[0], 0);
-        let dy = bnd.separation(c.y[j] - xa[1], 1);
-        let dz = bnd.separation(c.z[j] - xa[2], 2);
-        let r2 = dx * dx + dy * dy + dz * dz;
+        let r2 = all[j];
         r2s[k] = r2;
-        ws[k] = c.w[j];
+        ws[k] = cw[j];
         k += (r2 < h2) as usize;
     }
     k

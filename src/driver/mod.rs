@@ -1,0 +1,25 @@
+//! The driver: the one place that knows the order of a step.
+//!
+//! `run` makes the choices of the plan once — kernel × boundary — and hands
+//! over to a monomorphised [`Simulation`]; no per-pair code branches on them.
+
+mod dispatch;
+mod initial_conditions;
+mod setup;
+mod simulation;
+
+pub use dispatch::run;
+pub use initial_conditions::write_initial_conditions;
+pub use setup::{initial_particles, InitialState};
+pub use simulation::{RunSummary, Simulation};
+
+use std::path::PathBuf;
+
+/// Options of `consph run` that are not part of the scene.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Output folder.
+    pub out_dir: PathBuf,
+    /// Print stage timings and statistics (rank 0).
+    pub verbose: bool,
+}

@@ -1,0 +1,64 @@
+//! `[sph]`: the kernel, the neighbour number and the h solve.
+
+use crate::kernel::KernelKind;
+use crate::neighbours::NeighbourParams;
+use serde::{Deserialize, Serialize};
+
+/// `[sph]` of a scene.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphParams {
+    /// "wendland_c4" (default), "wendland_c2", "wendland_c6", "cubic_spline".
+    #[serde(default)]
+    pub kernel: KernelKind,
+    /// Relative tolerance of the h solve on the neighbour number,
+    /// |n_eff / n − 1| ≤ h_tolerance (default 1e-6).
+    #[serde(default = "default_h_tolerance")]
+    pub h_tolerance: f64,
+    /// Largest number of particles in a group sharing one neighbour query
+    /// (default 32). A tuning knob: results do not depend on it.
+    #[serde(default = "default_group_size")]
+    pub group_size: usize,
+    /// `[sph.neighbours]`.
+    #[serde(default)]
+    pub neighbours: NeighbourParams,
+}
+
+fn default_h_tolerance() -> f64 {
+    1e-6
+}
+
+fn default_group_size() -> usize {
+    32
+}
+
+impl Default for SphParams {
+    fn default() -> Self {
+        SphParams {
+            kernel: KernelKind::default(),
+            h_tolerance: default_h_tolerance(),
+            group_size: default_group_size(),
+            neighbours: NeighbourParams::default(),
+        }
+    }
+}
+
+impl SphParams {
+    /// Checks the values that do not depend on the particles.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.h_tolerance >= 1e-12 && self.h_tolerance <= 0.1) {
+            return Err(format!(
+                "sph.h_tolerance = {}: must lie in [1e-12, 0.1] (n_eff is only known to \
+                 rounding, ~1e-13, and a looser tolerance is no solve at all)",
+                self.h_tolerance
+            ));
+        }
+        if !(1..=4096).contains(&self.group_size) {
+            return Err(format!(
+                "sph.group_size = {}: must lie in [1, 4096]",
+                self.group_size
+            ));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,219 @@
+//! Snapshot writer: one HDF5 file in the GADGET/SWIFT layout, so that h5py,
+//! yt and pynbody read it (DESIGN.md §5). Written under a temporary name
+//! and renamed when complete.
+
+use super::attrs::{array, scalar, string};
+use super::{atomic_path, commit_atomic, discard_atomic, ParamValue};
+use crate::neighbours::SimBox;
+use crate::particles::Particles;
+use crate::units::Units;
+use hdf5::{File, Group, Location};
+use ndarray::{Array1, Array2};
+use std::path::Path;
+
+/// What a snapshot records besides the particles.
+pub struct SnapshotMeta<'a> {
+    /// Simulation time (code units).
+    pub time: f64,
+    /// The box.
+    pub sim_box: &'a SimBox,
+    /// The unit system.
+    pub units: &'a Units,
+    /// The resolved scene as dotted keys.
+    pub params: &'a [(String, ParamValue)],
+}
+
+/// The name of snapshot `index` in `dir`.
+pub fn snapshot_path(dir: &Path, index: usize) -> std::path::PathBuf {
+    dir.join(format!("snapshot_{index:04}.hdf5"))
+}
+
+/// Writes `parts` to `path` atomically.
+pub fn write_snapshot(path: &Path, parts: &Particles, meta: &SnapshotMeta) -> Result<(), String> {
+    let tmp = atomic_path(path);
+    let result = write_file(&tmp, parts, meta)
+        .map_err(|e| format!("cannot write snapshot {}: {e}", path.display()));
+    match result {
+        Ok(()) => commit_atomic(path),
+        Err(e) => {
+            discard_atomic(path);
+            Err(e)
+        }
+    }
+}
+
+fn group(f: &File, name: &str) -> hdf5::Result<Group> {
+    f.create_group_builder().obj_track_times(false).create(name)
+}
+
+fn write_file(tmp: &Path, p: &Particles, meta: &SnapshotMeta) -> hdf5::Result<()> {
+    let f = File::create(tmp)?;
+    write_header(&group(&f, "Header")?, p.len() as u64, meta)?;
+    write_units(&group(&f, "Units")?, meta.units)?;
+    write_parameters(&group(&f, "Parameters")?, meta.params)?;
+    let g = group(&f, "PartType0")?;
+    let u = meta.units;
+    let n = p.len();
+    let vec3 = |v: &[[f64; 3]]| {
+        Array2::from_shape_vec((n, 3), v.iter().flatten().copied().collect()).expect("N×3 shape")
+    };
+    let put_vec3 = |name, desc, data: &[[f64; 3]], dims: Dims| {
+        let ds = g
+            .new_dataset_builder()
+            .with_data(&vec3(data))
+            .create(name)?;
+        describe(&ds, desc, dims, u)
+    };
+    put_vec3(
+        "Coordinates",
+        "Positions of the particles",
+        &p.pos,
+        Dims(0, 1, 0),
+    )?;
+    put_vec3(
+        "Velocities",
+        "Velocities of the particles",
+        &p.vel,
+        Dims(0, 1, -1),
+    )?;
+    let put_f64 = |name, desc, data: &[f64], dims: Dims| {
+        let ds = g
+            .new_dataset_builder()
+            .with_data(&Array1::from(data.to_vec()))
+            .create(name)?;
+        describe(&ds, desc, dims, u)
+    };
+    put_f64("Masses", "Masses of the particles", &p.mass, Dims(1, 0, 0))?;
+    put_f64(
+        "Density",
+        "SPH density estimate Σ_b m_b W(r_ab, H_a)",
+        &p.rho,
+        Dims(1, -3, 0),
+    )?;
+    put_f64(
+        "SmoothingLength",
+        "Kernel support radius H (W = 0 for r >= H), from (4π/3) H³ ρ = n m",
+        &p.h,
+        Dims(0, 1, 0),
+    )?;
+    put_f64(
+        "InternalEnergy",
+        "Specific internal energy",
+        &p.u,
+        Dims(0, 2, -2),
+    )?;
+    put_f64("Pressure", "Pressure", &p.pressure, Dims(1, -1, -2))?;
+    put_f64(
+        "PartitionOfUnity",
+        "M0 = Σ_b (m_b/ρ_b) W(r_ab, H_a), self term included (1 for an exact partition of unity)",
+        &p.m0,
+        Dims(0, 0, 0),
+    )?;
+    let ids = g
+        .new_dataset_builder()
+        .with_data(&Array1::from(p.id.clone()))
+        .create("ParticleIDs")?;
+    describe(&ids, "Unique particle identifiers", Dims(0, 0, 0), u)?;
+    let nc = g
+        .new_dataset_builder()
+        .with_data(&Array1::from(p.neighbours.clone()))
+        .create("NeighbourCount")?;
+    describe(
+        &nc,
+        "Number of particles with r < H, self included",
+        Dims(0, 0, 0),
+        u,
+    )?;
+    f.close()
+}
+
+/// Exponents of mass, length and time in a quantity's unit.
+#[derive(Clone, Copy)]
+struct Dims(i32, i32, i32);
+
+fn describe(loc: &Location, desc: &str, d: Dims, u: &Units) -> hdf5::Result<()> {
+    let cgs = u.mass_g.powi(d.0) * u.length_cm.powi(d.1) * u.time_s.powi(d.2);
+    string(loc, "Description", desc)?;
+    scalar(loc, "U_M exponent", d.0 as f32)?;
+    scalar(loc, "U_L exponent", d.1 as f32)?;
+    scalar(loc, "U_t exponent", d.2 as f32)?;
+    scalar(loc, "U_I exponent", 0f32)?;
+    scalar(loc, "U_T exponent", 0f32)?;
+    scalar(loc, "a-scale exponent", 0f32)?;
+    scalar(loc, "h-scale exponent", 0f32)?;
+    scalar(
+        loc,
+        "Conversion factor to CGS (not including cosmological corrections)",
+        cgs,
+    )?;
+    scalar(
+        loc,
+        "Conversion factor to physical CGS (including cosmological corrections)",
+        cgs,
+    )
+}
+
+fn write_header(h: &Group, n: u64, meta: &SnapshotMeta) -> hdf5::Result<()> {
+    let mut total = [0u32; 6];
+    let mut high = [0u32; 6];
+    total[0] = (n & 0xffff_ffff) as u32;
+    high[0] = (n >> 32) as u32;
+    array(h, "NumPart_ThisFile", &total)?;
+    array(h, "NumPart_Total", &total)?;
+    array(h, "NumPart_Total_HighWord", &high)?;
+    array(h, "MassTable", &[0f64; 6])?;
+    scalar(h, "Time", meta.time)?;
+    scalar(h, "Redshift", 0f64)?;
+    let b = meta.sim_box;
+    if b.is_cube() {
+        scalar(h, "BoxSize", b.size[0])?;
+    } else {
+        array(h, "BoxSize", &b.size)?;
+    }
+    scalar(h, "NumFilesPerSnapshot", 1i32)?;
+    scalar(h, "Dimension", 3i32)?;
+    scalar(h, "Periodic", b.periodic as i32)?;
+    string(h, "Code", concat!("consph ", env!("CARGO_PKG_VERSION")))?;
+    // Cosmology-free run: the attributes GADGET readers expect, neutral.
+    scalar(h, "Omega0", 0f64)?;
+    scalar(h, "OmegaLambda", 0f64)?;
+    scalar(h, "OmegaBaryon", 0f64)?;
+    scalar(h, "HubbleParam", 1f64)?;
+    for flag in [
+        "Flag_Sfr",
+        "Flag_Cooling",
+        "Flag_Feedback",
+        "Flag_StellarAge",
+        "Flag_Metals",
+        "Flag_Entropy_ICs",
+    ] {
+        scalar(h, flag, 0i32)?;
+    }
+    scalar(h, "Flag_DoublePrecision", 1i32)
+}
+
+fn write_units(g: &Group, u: &Units) -> hdf5::Result<()> {
+    scalar(g, "UnitLength_in_cm", u.length_cm)?;
+    scalar(g, "UnitMass_in_g", u.mass_g)?;
+    scalar(g, "UnitVelocity_in_cm_per_s", u.velocity_cm_s())?;
+    scalar(g, "UnitTime_in_s", u.time_s)?;
+    scalar(g, "GravitationalConstant", u.g)?;
+    scalar(g, "Unit length in cgs (U_L)", u.length_cm)?;
+    scalar(g, "Unit mass in cgs (U_M)", u.mass_g)?;
+    scalar(g, "Unit time in cgs (U_t)", u.time_s)?;
+    scalar(g, "Unit current in cgs (U_I)", 1f64)?;
+    scalar(g, "Unit temperature in cgs (U_T)", 1f64)
+}
+
+fn write_parameters(g: &Group, params: &[(String, ParamValue)]) -> hdf5::Result<()> {
+    for (k, v) in params {
+        match v {
+            ParamValue::Str(s) | ParamValue::Other(s) => string(g, k, s)?,
+            ParamValue::Float(x) => scalar(g, k, *x)?,
+            ParamValue::Int(i) => scalar(g, k, *i)?,
+            ParamValue::Bool(b) => scalar(g, k, *b as i32)?,
+            ParamValue::Floats(v) => array(g, k, v)?,
+        }
+    }
+    Ok(())
+}

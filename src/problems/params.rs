@@ -1,0 +1,159 @@
+//! `[initial_conditions]` of a scene.
+
+use crate::math::Vec3;
+use serde::{Deserialize, Serialize};
+
+/// The IC generator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Generator {
+    /// Seeded uniform random positions.
+    Random,
+    /// Cubic lattice.
+    Lattice,
+    /// Halton low-discrepancy set, bases 2, 3, 5.
+    Halton,
+    /// An HDF5 file in the snapshot layout (`file`).
+    File,
+}
+
+/// Periodic or open boundaries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum BoundaryKind {
+    /// Periodic box `[0, L)`.
+    #[default]
+    Periodic,
+    /// Open (vacuum) boundaries.
+    Open,
+}
+
+/// A box edge: one number for a cube, or three.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum BoxSize {
+    /// A cube.
+    Cube(f64),
+    /// Edges Lx, Ly, Lz.
+    Edges([f64; 3]),
+}
+
+impl Default for BoxSize {
+    fn default() -> Self {
+        BoxSize::Cube(1.0)
+    }
+}
+
+impl BoxSize {
+    /// The three edges; each must be positive and finite.
+    pub fn edges(self) -> Result<Vec3, String> {
+        let e = match self {
+            BoxSize::Cube(l) => [l; 3],
+            BoxSize::Edges(e) => e,
+        };
+        if e.iter().all(|&l| l.is_finite() && l > 0.0) {
+            Ok(e)
+        } else {
+            Err(format!(
+                "initial_conditions.box_size = {e:?}: edges must be positive finite numbers"
+            ))
+        }
+    }
+}
+
+/// `[initial_conditions]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IcParams {
+    /// "random", "lattice", "halton" or "file".
+    pub generator: Generator,
+    /// Number of particles (generators; required).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub n_particles: Option<u64>,
+    /// Seed of the random generator and the Halton rotation (default 1).
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Box edge(s). Generators default to the unit cube; a file ICs' default
+    /// is its header's `BoxSize`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub box_size: Option<BoxSize>,
+    /// "periodic" or "open". Generators default to periodic; file ICs to the
+    /// boundary recorded in the file, else periodic.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub boundary: Option<BoundaryKind>,
+    /// The IC file (`generator = "file"`): relative paths are looked up in
+    /// the current directory, then beside the scene file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// Mean density of a generated box (default 1): masses are
+    /// density × volume / N.
+    #[serde(default = "default_density")]
+    pub density: f64,
+    /// Specific internal energy of generated particles (default 0).
+    #[serde(default)]
+    pub internal_energy: f64,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+
+fn default_density() -> f64 {
+    1.0
+}
+
+impl IcParams {
+    /// Checks the values a generator needs.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.generator == Generator::File {
+            if self.file.is_none() {
+                return Err("initial_conditions.generator = \"file\" needs \
+                            initial_conditions.file = \"PATH.hdf5\""
+                    .into());
+            }
+            return Ok(());
+        }
+        if self.file.is_some() {
+            return Err("initial_conditions.file is only read with generator = \"file\"".into());
+        }
+        match self.n_particles {
+            None => {
+                return Err(format!(
+                    "initial_conditions.n_particles is required by generator = \"{}\"",
+                    serde_plain(self.generator)
+                ))
+            }
+            Some(0) => return Err("initial_conditions.n_particles = 0: need at least one".into()),
+            Some(n) if n > u32::MAX as u64 => {
+                return Err(format!(
+                    "initial_conditions.n_particles = {n}: at most {} per run",
+                    u32::MAX
+                ))
+            }
+            _ => {}
+        }
+        if !(self.density.is_finite() && self.density > 0.0) {
+            return Err(format!(
+                "initial_conditions.density = {}: must be positive and finite",
+                self.density
+            ));
+        }
+        if !(self.internal_energy.is_finite() && self.internal_energy >= 0.0) {
+            return Err(format!(
+                "initial_conditions.internal_energy = {}: must be ≥ 0 and finite",
+                self.internal_energy
+            ));
+        }
+        self.box_size.unwrap_or_default().edges()?;
+        Ok(())
+    }
+}
+
+fn serde_plain(g: Generator) -> &'static str {
+    match g {
+        Generator::Random => "random",
+        Generator::Lattice => "lattice",
+        Generator::Halton => "halton",
+        Generator::File => "file",
+    }
+}

@@ -1,0 +1,103 @@
+//! Scene files: the TOML schema, `--set` overrides, and the resolved run
+//! plan. Each section is owned by the module that reads it
+//! (`units::UnitsParams`, `problems::IcParams`, `hydro::params::SphParams`,
+//! `io::OutputParams`); all deny unknown keys. A physics section that is
+//! absent is off.
+
+mod locate;
+mod overrides;
+mod plan;
+
+pub use locate::key_line;
+pub use overrides::{apply_override, parse_override};
+pub use plan::{resolve_plan, RunPlan, Stage};
+
+use crate::hydro::params::SphParams;
+use crate::io::OutputParams;
+use crate::problems::IcParams;
+use crate::units::UnitsParams;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// `[scene]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct SceneInfo {
+    /// Name (default: the file's stem); names the output folder.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// One line on what the scene is for.
+    #[serde(default)]
+    pub description: String,
+}
+
+/// A whole scene file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// `[scene]`.
+    #[serde(default)]
+    pub scene: SceneInfo,
+    /// `[units]`.
+    #[serde(default)]
+    pub units: UnitsParams,
+    /// `[initial_conditions]` (required).
+    pub initial_conditions: IcParams,
+    /// `[sph]`.
+    #[serde(default)]
+    pub sph: SphParams,
+    /// `[output]`.
+    #[serde(default)]
+    pub output: OutputParams,
+}
+
+/// A scene read from its file, with overrides applied.
+#[derive(Debug, Clone)]
+pub struct LoadedScene {
+    /// The scene.
+    pub scene: Scene,
+    /// Path of the file.
+    pub path: PathBuf,
+    /// The file's text (to locate keys in error messages).
+    pub text: String,
+}
+
+impl LoadedScene {
+    /// Prefixes a message about `key` with the file and, when the key is
+    /// written in the file, its line.
+    pub fn at(&self, key: &str, msg: &str) -> String {
+        match key_line(&self.text, key) {
+            Some(line) => format!("{}:{line}: {msg}", self.path.display()),
+            None => format!("{}: {msg}", self.path.display()),
+        }
+    }
+}
+
+/// Reads a scene file and applies `--set key=value` overrides. Errors name
+/// the file, the line where the parser knows it, and what is accepted.
+pub fn load_scene(path: &Path, sets: &[String]) -> Result<LoadedScene, String> {
+    let shown = path.display();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read scene file {shown}: {e}"))?;
+    let mut table: toml::Table = toml::from_str(&text).map_err(|e| format!("{shown}: {e}"))?;
+    for s in sets {
+        let (key, value) = parse_override(s)?;
+        apply_override(&mut table, &key, value).map_err(|e| format!("--set {s}: {e}"))?;
+    }
+    let scene: Scene = match toml::Value::Table(table).try_into() {
+        Ok(s) => s,
+        Err(e) => {
+            // The file's own error carries a line; report it when the file
+            // alone is at fault, else blame the overrides.
+            if let Err(fe) = toml::from_str::<Scene>(&text) {
+                return Err(format!("{shown}: {fe}"));
+            }
+            return Err(format!("{shown} with --set {}: {e}", sets.join(" --set ")));
+        }
+    };
+    Ok(LoadedScene {
+        scene,
+        path: path.to_path_buf(),
+        text,
+    })
+}

@@ -1,0 +1,249 @@
+//! The run plan: a validated scene with every choice resolved (units, N,
+//! the neighbour number, the active pipeline), printed by `consph check`
+//! and at the start of a run.
+
+use super::LoadedScene;
+use crate::io::{flatten_params, ParamValue};
+use crate::neighbours::SimBox;
+use crate::problems::{BoundaryKind, Generator};
+use crate::units::Units;
+use std::f64::consts::PI;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// A stage of a step; each has a timer (`wall_<name>` in diagnostics.csv).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    /// Morton keys, key order, particle groups.
+    Domain,
+    /// The k-d tree over the particles.
+    Tree,
+    /// Smoothing-length solve and density.
+    Density,
+    /// The partition-of-unity pass (density-only scenes).
+    PartitionOfUnity,
+    /// Snapshots and diagnostics.
+    Io,
+}
+
+impl Stage {
+    /// Timer name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Domain => "domain",
+            Stage::Tree => "tree",
+            Stage::Density => "density",
+            Stage::PartitionOfUnity => "pou",
+            Stage::Io => "io",
+        }
+    }
+
+    /// What the stage does, for the pipeline listing.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Stage::Domain => "Morton keys over the box, key order, compact particle groups",
+            Stage::Tree => "k-d tree (kiddo) over all particles, periodic images",
+            Stage::Density => "per-particle h solve (Newton–bisection) and density by summation",
+            Stage::PartitionOfUnity => "M0, its gradient G and first moment M1 per particle",
+            Stage::Io => "HDF5 snapshot and diagnostics.csv row",
+        }
+    }
+}
+
+/// A resolved run.
+#[derive(Debug, Clone)]
+pub struct RunPlan {
+    /// The scene as loaded.
+    pub loaded: LoadedScene,
+    /// Scene name.
+    pub name: String,
+    /// Units.
+    pub units: Units,
+    /// Total particle number.
+    pub n_particles: u64,
+    /// The neighbour number n.
+    pub n_neighbours: f64,
+    /// The IC file, for `generator = "file"`, resolved.
+    pub ic_file: Option<PathBuf>,
+    /// Stages in step order.
+    pub pipeline: Vec<Stage>,
+    /// The resolved scene as dotted keys (`/Parameters`).
+    pub params: Vec<(String, ParamValue)>,
+}
+
+/// Locates a message that starts with a dotted key.
+fn located(loaded: &LoadedScene, msg: String) -> String {
+    let key = msg.split([' ', ':']).next().unwrap_or("");
+    if key.contains('.') {
+        loaded.at(key, &msg)
+    } else {
+        format!("{}: {msg}", loaded.path.display())
+    }
+}
+
+/// Validates a loaded scene and resolves every choice.
+pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
+    let s = &loaded.scene;
+    let loc = |m: String| located(&loaded, m);
+    let units = s.units.resolve().map_err(loc)?;
+    s.initial_conditions.validate().map_err(loc)?;
+    s.sph.validate().map_err(loc)?;
+    s.output.validate().map_err(loc)?;
+    let ic = &s.initial_conditions;
+    let ic_file = match (&ic.generator, &ic.file) {
+        (Generator::File, Some(f)) => Some(find_ic_file(f, &loaded.path).map_err(loc)?),
+        _ => None,
+    };
+    let n_particles = match &ic_file {
+        Some(f) => crate::io::ic::count_particles(f)?,
+        None => ic.n_particles.expect("validated"),
+    };
+    let kernel = s.sph.kernel;
+    let n = s.sph.neighbours.resolve(kernel, n_particles).map_err(loc)?;
+    check_n_fits(n, n_particles, ic).map_err(loc)?;
+    let name = s.scene.name.clone().unwrap_or_else(|| {
+        loaded
+            .path
+            .file_stem()
+            .map(|x| x.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "scene".into())
+    });
+    let mut resolved = s.clone();
+    resolved.scene.name = Some(name.clone());
+    resolved.sph.neighbours.n = Some(n);
+    let table = toml::Table::try_from(&resolved).map_err(|e| format!("internal: {e}"))?;
+    let mut params = flatten_params(&table);
+    params
+        .retain(|(k, _)| k != "sph.neighbours.scaling" || resolved.sph.neighbours.n_ref.is_some());
+    let pipeline = vec![
+        Stage::Domain,
+        Stage::Tree,
+        Stage::Density,
+        Stage::PartitionOfUnity,
+        Stage::Io,
+    ];
+    Ok(RunPlan {
+        name,
+        units,
+        n_particles,
+        n_neighbours: n,
+        ic_file,
+        pipeline,
+        params,
+        loaded,
+    })
+}
+
+/// Refuses neighbour numbers the particles cannot supply: more than N in
+/// an open box, or more than a ball of radius L/2 holds on average in a
+/// periodic one (the minimum image must be unique).
+fn check_n_fits(n: f64, n_total: u64, ic: &crate::problems::IcParams) -> Result<(), String> {
+    if n >= n_total as f64 {
+        return Err(format!(
+            "sph.neighbours.n = {n}: the run has only N = {n_total} particles; n must be \
+             well below N (use more particles or fewer neighbours)"
+        ));
+    }
+    let periodic = ic.boundary.unwrap_or_default() == BoundaryKind::Periodic;
+    if periodic && ic.generator != Generator::File {
+        let size = ic.box_size.unwrap_or_default().edges()?;
+        let b = SimBox {
+            lo: [0.0; 3],
+            size,
+            periodic,
+        };
+        let half = 0.5 * b.min_edge();
+        let n_fit = 4.0 * PI / 3.0 * half.powi(3) / b.volume() * n_total as f64;
+        if n > n_fit {
+            return Err(format!(
+                "sph.neighbours.n = {n}: in this periodic box a kernel can reach at most half \
+                 the smallest edge, which holds about {n_fit:.0} of the N = {n_total} \
+                 particles; use n ≤ {:.0} or more particles",
+                n_fit.floor()
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// An IC path: as given when it exists (relative to the current folder),
+/// else beside the scene file.
+fn find_ic_file(file: &str, scene_path: &Path) -> Result<PathBuf, String> {
+    let p = PathBuf::from(file);
+    if p.exists() || p.is_absolute() {
+        return Ok(p);
+    }
+    let beside = scene_path.parent().unwrap_or(Path::new(".")).join(&p);
+    if beside.exists() {
+        return Ok(beside);
+    }
+    Err(format!(
+        "initial_conditions.file = \"{file}\": no such file (looked in the current folder \
+         and at {})",
+        beside.display()
+    ))
+}
+
+impl RunPlan {
+    /// The text `consph check` prints: parameters, pipeline, cost estimate.
+    pub fn describe(&self, ranks: usize, threads: usize) -> String {
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "scene      {} ({})",
+            self.name,
+            self.loaded.path.display()
+        );
+        let desc = &self.loaded.scene.scene.description;
+        if !desc.is_empty() {
+            let _ = writeln!(s, "           {desc}");
+        }
+        let _ = writeln!(
+            s,
+            "particles  N = {}   neighbours n = {:.2}   kernel {}",
+            self.n_particles,
+            self.n_neighbours,
+            self.loaded.scene.sph.kernel.name()
+        );
+        let u = &self.units;
+        let _ = writeln!(
+            s,
+            "units      length {:.6e} cm, mass {:.6e} g, time {:.6e} s, G = {:.6e}",
+            u.length_cm, u.mass_g, u.time_s, u.g
+        );
+        let _ = writeln!(s, "ranks      {ranks} × {threads} thread(s)");
+        let _ = writeln!(s, "pipeline (density only: no forces, no time integration)");
+        for st in &self.pipeline {
+            let _ = writeln!(s, "  {:<8} {}", st.name(), st.describe());
+        }
+        // Density: ~5 h iterations over ~3–5 n candidates each; M0: one pass.
+        let evals = self.n_particles as f64 * self.n_neighbours * 6.0;
+        let _ = writeln!(
+            s,
+            "cost       ≈ {evals:.2e} kernel evaluations; ≈ {:.0} MB of particle data",
+            self.n_particles as f64 * 240.0 / 1e6
+        );
+        let _ = writeln!(s, "parameters");
+        for (k, v) in &self.params {
+            let _ = writeln!(s, "  {k} = {v}");
+        }
+        s
+    }
+}
+
+impl RunPlan {
+    /// The short header a run prints at its start.
+    pub fn summary(&self, ranks: usize, threads: usize) -> String {
+        let stages: Vec<&str> = self.pipeline.iter().map(|s| s.name()).collect();
+        format!(
+            "consph {}: N = {}, n = {:.2} ({}), {} rank(s) × {} thread(s)\n  pipeline: {}\n",
+            self.name,
+            self.n_particles,
+            self.n_neighbours,
+            self.loaded.scene.sph.kernel.name(),
+            ranks,
+            threads,
+            stages.join(" → ")
+        )
+    }
+}
