@@ -2,7 +2,7 @@
 //! strings (readers such as GADGET's and some yt versions fail on
 //! variable-length ones).
 
-use hdf5::types::FixedAscii;
+use hdf5::types::{FixedAscii, FixedUnicode};
 use hdf5::{Location, Result};
 
 /// Writes a scalar attribute.
@@ -16,27 +16,48 @@ pub fn array<T: hdf5::H5Type>(loc: &Location, name: &str, v: &[T]) -> Result<()>
     Ok(())
 }
 
-/// Writes a fixed-length ASCII string attribute, sized to the smallest of a
-/// few widths that holds it; non-ASCII characters become '?'.
+/// Writes a fixed-length string attribute, sized to the smallest of a few
+/// widths that holds it: ASCII when it is ASCII (what GADGET-era readers
+/// expect), else UTF-8 (h5py returns the bytes; `.decode()` gives the text).
 pub fn string(loc: &Location, name: &str, s: &str) -> Result<()> {
-    let ascii: String = s
-        .chars()
-        .map(|c| if c.is_ascii() { c } else { '?' })
-        .collect();
-    macro_rules! put {
-        ($n:literal) => {{
-            let v = FixedAscii::<$n>::from_ascii(ascii.as_bytes())
-                .map_err(|e| hdf5::Error::from(e.to_string()))?;
-            return scalar(loc, name, v);
-        }};
+    let width = [16, 64, 256, 1024, 4096]
+        .into_iter()
+        .find(|&w| s.len() <= w)
+        .unwrap_or(4096);
+    match (s.is_ascii(), width) {
+        (true, 16) => fixed::<FixedAscii<16>>(loc, name, s),
+        (true, 64) => fixed::<FixedAscii<64>>(loc, name, s),
+        (true, 256) => fixed::<FixedAscii<256>>(loc, name, s),
+        (true, 1024) => fixed::<FixedAscii<1024>>(loc, name, s),
+        (true, _) => fixed::<FixedAscii<4096>>(loc, name, s),
+        (false, 16) => fixed::<FixedUnicode<16>>(loc, name, s),
+        (false, 64) => fixed::<FixedUnicode<64>>(loc, name, s),
+        (false, 256) => fixed::<FixedUnicode<256>>(loc, name, s),
+        (false, 1024) => fixed::<FixedUnicode<1024>>(loc, name, s),
+        (false, _) => fixed::<FixedUnicode<4096>>(loc, name, s),
     }
-    match ascii.len() {
-        0..=16 => put!(16),
-        17..=64 => put!(64),
-        65..=256 => put!(256),
-        257..=1024 => put!(1024),
-        _ => put!(4096),
+}
+
+/// Fixed-length string types built from text.
+trait FromText: hdf5::H5Type + Sized {
+    fn from_text(s: &str) -> std::result::Result<Self, String>;
+}
+
+impl<const N: usize> FromText for FixedAscii<N> {
+    fn from_text(s: &str) -> std::result::Result<Self, String> {
+        FixedAscii::from_ascii(s.as_bytes()).map_err(|e| e.to_string())
     }
+}
+
+impl<const N: usize> FromText for FixedUnicode<N> {
+    fn from_text(s: &str) -> std::result::Result<Self, String> {
+        s.parse()
+            .map_err(|e: hdf5::types::StringError| e.to_string())
+    }
+}
+
+fn fixed<T: FromText>(loc: &Location, name: &str, s: &str) -> Result<()> {
+    scalar(loc, name, T::from_text(s).map_err(hdf5::Error::from)?)
 }
 
 /// Reads a numeric attribute as f64 values (scalar or array).
@@ -61,6 +82,14 @@ pub fn read_attr_string(loc: &Location, name: &str) -> Option<String> {
         )*};
     }
     try_fixed!(16, 64, 256, 1024, 4096);
+    macro_rules! try_unicode {
+        ($($n:literal),*) => {$(
+            if let Ok(v) = a.read_scalar::<FixedUnicode<$n>>() {
+                return Some(v.as_str().to_string());
+            }
+        )*};
+    }
+    try_unicode!(16, 64, 256, 1024, 4096);
     if let Ok(v) = a.read_scalar::<hdf5::types::VarLenUnicode>() {
         return Some(v.as_str().to_string());
     }
