@@ -10,7 +10,7 @@
 //! * M1_a = |Σ_b V_b (x_b − x_a) W_ab| / H_a — 0 at first-order consistency.
 
 use crate::domain::Group;
-use crate::hydro::density::{PairScratch, LANES};
+use crate::hydro::density::{lane_sum, select_within, PairScratch, LANES};
 use crate::kernel::Kernel;
 use crate::math::{norm, Vec3};
 use crate::neighbours::{Boundary, Candidates, NeighbourTree};
@@ -40,60 +40,46 @@ pub fn moments<K: Kernel, B: Boundary>(
     c: &Candidates,
     scratch: &mut PairScratch,
 ) -> Moments {
-    // Phase 1: keep the pairs inside the support, with their displacements.
-    let n = c.len();
-    scratch.r2.resize(n + 1, 0.0);
-    scratch.w.resize(n + 1, 0.0);
-    scratch.dx.resize(n + 1, [0.0; 3]);
+    let k = select_within(bnd, xa, h, c, scratch, true);
     let h2 = h * h;
-    let mut k = 0;
-    for j in 0..n {
-        let d = [
-            bnd.separation(c.x[j] - xa[0], 0),
-            bnd.separation(c.y[j] - xa[1], 1),
-            bnd.separation(c.z[j] - xa[2], 2),
-        ];
-        let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-        scratch.r2[k] = r2;
-        scratch.w[k] = c.w[j];
-        scratch.dx[k] = d;
-        k += (r2 < h2) as usize;
-    }
-    // Phase 2: dense kernel loop in fixed lanes (see `density_sums`).
     let inv_h2 = 1.0 / h2;
-    let mut acc = [[0.0f64; LANES]; 7];
-    let mut add = |l: usize, j: usize| {
-        let q2 = scratch.r2[j] * inv_h2;
-        let q = q2.sqrt();
-        let w = scratch.w[j];
-        let f = w * K::f(q);
-        let g = w * K::df_over_q(q);
-        let d = scratch.dx[j];
-        acc[0][l] += f;
-        // ∇_a W_ab ∝ f'(q)/q (x_a − x_b) = −f'(q)/q · d.
-        acc[1][l] -= g * d[0];
-        acc[2][l] -= g * d[1];
-        acc[3][l] -= g * d[2];
-        acc[4][l] += f * d[0];
-        acc[5][l] += f * d[1];
-        acc[6][l] += f * d[2];
-    };
+    let (r2s, ws) = (&scratch.r2[..k], &scratch.w[..k]);
+    let [dx, dy, dz] = &scratch.dx;
+    let (dx, dy, dz) = (&dx[..k], &dy[..k], &dz[..k]);
+    // Seven sums in fixed lanes (see `density_sums`): M0, the gradient and
+    // the first moment. ∇_a W_ab ∝ f'(q)/q (x_a − x_b) = −f'(q)/q · d.
+    let mut m0 = [0.0; LANES];
+    let mut g = [[0.0; LANES]; 3];
+    let mut m1 = [[0.0; LANES]; 3];
     let chunks = k / LANES;
+    let mut term = |l: usize, j: usize| {
+        let q = (r2s[j] * inv_h2).sqrt().min(1.0);
+        let f = ws[j] * K::f(q);
+        let df = ws[j] * K::df_over_q(q);
+        m0[l] += f;
+        g[0][l] -= df * dx[j];
+        g[1][l] -= df * dy[j];
+        g[2][l] -= df * dz[j];
+        m1[0][l] += f * dx[j];
+        m1[1][l] += f * dy[j];
+        m1[2][l] += f * dz[j];
+    };
     for c in 0..chunks {
         for l in 0..LANES {
-            add(l, c * LANES + l);
+            term(l, c * LANES + l);
         }
     }
     for j in chunks * LANES..k {
-        add(0, j);
+        term(0, j);
     }
-    let s: Vec<f64> = acc.iter().map(|a| (a[0] + a[1]) + (a[2] + a[3])).collect();
+    let grad = [lane_sum(g[0]), lane_sum(g[1]), lane_sum(g[2])];
+    let first = [lane_sum(m1[0]), lane_sum(m1[1]), lane_sum(m1[2])];
     let sigma_h3 = K::SIGMA / (h2 * h);
     Moments {
-        m0: sigma_h3 * s[0],
+        m0: sigma_h3 * lane_sum(m0),
         // H |σ/H⁵ Σ …| = σ/H⁴ |Σ …|
-        grad: sigma_h3 / h * norm([s[1], s[2], s[3]]),
-        m1: sigma_h3 / h * norm([s[4], s[5], s[6]]),
+        grad: sigma_h3 / h * norm(grad),
+        m1: sigma_h3 / h * norm(first),
         count: k as u32,
     }
 }

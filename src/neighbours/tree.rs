@@ -112,7 +112,9 @@ impl NeighbourTree {
         )
     }
 
-    /// Particles of the given groups (ascending) within `radius`.
+    /// Particles of the given groups (ascending) within `radius`. A group
+    /// wholly inside the sphere is taken as it is; the others are filtered
+    /// with a branch-free compress (store, then advance by the comparison).
     fn filter<B: Boundary>(
         &self,
         bnd: &B,
@@ -125,14 +127,30 @@ impl NeighbourTree {
         let r2 = radius * radius;
         for gi in groups {
             let g = &self.groups[gi];
+            let d = [
+                bnd.separation(g.centre[0] - centre[0], 0),
+                bnd.separation(g.centre[1] - centre[1], 1),
+                bnd.separation(g.centre[2] - centre[2], 2),
+            ];
+            let inner = radius - g.extent;
+            if inner > 0.0
+                && d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < inner * inner * (1.0 - 1e-12)
+            {
+                out.extend(g.start as u32..g.end as u32);
+                continue;
+            }
+            let base = out.len();
+            out.resize(base + g.end - g.start, 0);
+            let slots = &mut out[base..];
+            let mut k = 0;
             for (i, p) in pos[g.range()].iter().enumerate() {
                 let dx = bnd.separation(p[0] - centre[0], 0);
                 let dy = bnd.separation(p[1] - centre[1], 1);
                 let dz = bnd.separation(p[2] - centre[2], 2);
-                if dx * dx + dy * dy + dz * dz <= r2 {
-                    out.push((g.start + i) as u32);
-                }
+                slots[k] = (g.start + i) as u32;
+                k += (dx * dx + dy * dy + dz * dz <= r2) as usize;
             }
+            out.truncate(base + k);
         }
     }
 }

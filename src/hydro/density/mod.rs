@@ -9,4 +9,4 @@ mod solve;
 mod sums;
 
 pub use solve::{solve_density, DensityError, DensityParams, DensityReport};
-pub use sums::{density_sums, lane_sum, select_inside, DensitySums, PairScratch, LANES};
+pub use sums::{density_sums, lane_sum, select_within, DensitySums, PairScratch, LANES};

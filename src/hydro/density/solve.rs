@@ -11,10 +11,12 @@
 //! Converged when |n_eff / n − 1| ≤ `h_tolerance`; ρ, Ω and the neighbour
 //! count are those of the final H.
 //!
-//! Every member of a group iterates on the group's shared candidates; the
-//! set is re-queried only when a member's H outgrows it.
+//! Every member of a group iterates on the group's shared candidates, from
+//! which it cuts its near list (the candidates within 1.1 H); the iterations
+//! rerun only the kernel over the near list until H outgrows it. The group
+//! re-queries only when a member's sphere leaves the candidates' sphere.
 
-use super::sums::{density_sums, PairScratch};
+use super::sums::{density_sums, select_within, PairScratch};
 use crate::domain::Group;
 use crate::kernel::Kernel;
 use crate::neighbours::{Boundary, Candidates, NeighbourTree};
@@ -27,9 +29,12 @@ use std::fmt;
 const NEWTON_ITERATIONS: u32 = 30;
 /// Iterations after which a particle is declared unconverged.
 const MAX_ITERATIONS: u32 = 200;
-/// Relative margin added to the query radius, so that a growing H does not
-/// force a new query at every iteration.
-const QUERY_MARGIN: f64 = 1.1;
+/// Relative margin added to the group's query radius.
+const QUERY_MARGIN: f64 = 1.05;
+/// The near list of a particle reaches this factor beyond its H, so that
+/// the iterations after the first (which change H by a few per cent) reuse
+/// it.
+const NEAR_MARGIN: f64 = 1.1;
 
 /// Parameters of the solve.
 #[derive(Debug, Clone, Copy)]
@@ -124,14 +129,13 @@ impl fmt::Display for DensityError {
 
 impl std::error::Error for DensityError {}
 
-/// Per-member iteration state.
+/// Per-particle iteration state.
 #[derive(Debug, Clone, Copy)]
 struct Member {
     h: f64,
     lo: f64,
     hi: f64,
     iterations: u32,
-    done: bool,
 }
 
 /// The results of one group.
@@ -157,7 +161,7 @@ pub fn solve_density<K: Kernel, B: Boundary>(
         .par_iter()
         .map_init(
             || (Candidates::default(), PairScratch::default()),
-            |(cand, scratch), g| solve_group::<K, B>(bnd, p, g, tree, params, cand, scratch),
+            |(cand, near), g| solve_group::<K, B>(bnd, p, g, tree, params, cand, near),
         )
         .collect::<Result<_, _>>()?;
     let mut report = DensityReport::default();
@@ -178,22 +182,9 @@ fn solve_group<K: Kernel, B: Boundary>(
     tree: &NeighbourTree,
     params: &DensityParams,
     cand: &mut Candidates,
-    scratch: &mut PairScratch,
+    near: &mut PairScratch,
 ) -> Result<GroupResult, DensityError> {
     let n = g.end - g.start;
-    let mut members: Vec<Member> = g
-        .range()
-        .map(|i| {
-            let h0 = if p.h[i] > 0.0 { p.h[i] } else { params.h_guess };
-            Member {
-                h: h0.min(params.h_max),
-                lo: 0.0,
-                hi: f64::INFINITY,
-                iterations: 0,
-                done: false,
-            }
-        })
-        .collect();
     let mut out = GroupResult {
         h: vec![0.0; n],
         rho: vec![0.0; n],
@@ -201,43 +192,60 @@ fn solve_group<K: Kernel, B: Boundary>(
         count: vec![0; n],
         report: DensityReport::default(),
     };
+    let start_h = |i: usize| {
+        let h0 = if p.h[i] > 0.0 { p.h[i] } else { params.h_guess };
+        h0.min(params.h_max)
+    };
+    let h_first = g.range().map(start_h).fold(0.0, f64::max);
+    cand.gather(
+        tree,
+        g.centre,
+        (g.extent + h_first * NEAR_MARGIN) * QUERY_MARGIN,
+        &p.pos,
+        &p.mass,
+    );
+    out.report.queries += 1;
     let norm = 4.0 * PI / 3.0 * K::SIGMA;
-    cand.radius = -1.0;
-    cand.index.clear();
-    loop {
-        let h_needed = members
-            .iter()
-            .filter(|m| !m.done)
-            .map(|m| m.h)
-            .fold(0.0, f64::max);
-        if h_needed == 0.0 {
-            break;
-        }
-        let need = g.extent + h_needed;
-        if need > cand.radius || need * QUERY_MARGIN * QUERY_MARGIN < cand.radius {
-            let radius = need * QUERY_MARGIN;
-            cand.gather(tree, g.centre, radius, &p.pos, &p.mass);
-            out.report.queries += 1;
-        }
-        for (k, m) in members.iter_mut().enumerate() {
-            if m.done {
-                continue;
+    for k in 0..n {
+        let i = g.start + k;
+        let xa = p.pos[i];
+        let offset = crate::math::norm([
+            bnd.separation(xa[0] - g.centre[0], 0),
+            bnd.separation(xa[1] - g.centre[1], 1),
+            bnd.separation(xa[2] - g.centre[2], 2),
+        ]);
+        let mut m = Member {
+            h: start_h(i),
+            lo: 0.0,
+            hi: f64::INFINITY,
+            iterations: 0,
+        };
+        let mut near_radius = 0.0;
+        loop {
+            if m.h > near_radius {
+                // A new near list, a little beyond H (never past the
+                // bracket's upper end), from candidates that cover it.
+                near_radius = (m.h * NEAR_MARGIN).min(m.hi).max(m.h);
+                if offset + near_radius > cand.radius {
+                    let r = (offset.max(g.extent) + near_radius) * QUERY_MARGIN;
+                    cand.gather(tree, g.centre, r, &p.pos, &p.mass);
+                    out.report.queries += 1;
+                }
+                select_within(bnd, xa, near_radius, cand, near, false);
+                out.report.candidates += cand.len() as u64;
             }
-            let i = g.start + k;
-            let s = density_sums::<K, B>(bnd, p.pos[i], m.h, cand, scratch);
+            let s = density_sums::<K>(near, m.h);
             m.iterations += 1;
-            out.report.candidates += cand.len() as u64;
+            out.report.candidates += near.len as u64;
             out.report.pair_interactions += s.count as u64;
             let n_eff = norm * s.s0 / p.mass[i];
             let residual = n_eff - params.n_target;
             if residual.abs() <= params.tolerance * params.n_target {
-                m.done = true;
-                let h3 = m.h * m.h * m.h;
                 out.h[k] = m.h;
-                out.rho[k] = K::SIGMA * s.s0 / h3;
+                out.rho[k] = K::SIGMA * s.s0 / (m.h * m.h * m.h);
                 out.omega[k] = -s.s2 / (3.0 * s.s0);
                 out.count[k] = s.count;
-                continue;
+                break;
             }
             if residual < 0.0 {
                 m.lo = m.h;
@@ -259,10 +267,8 @@ fn solve_group<K: Kernel, B: Boundary>(
                     n_eff,
                 });
             }
-            m.h = next_h(m, n_eff, params.n_target, norm * s.s2 / p.mass[i]).min(params.h_max);
+            m.h = next_h(&m, n_eff, params.n_target, norm * s.s2 / p.mass[i]).min(params.h_max);
         }
-    }
-    for m in &members {
         out.report.max_iterations = out.report.max_iterations.max(m.iterations);
         out.report.total_iterations += m.iterations as u64;
     }

@@ -1,20 +1,47 @@
 //! The pair sums of the density loop over a shared candidate set.
+//!
+//! Two phases. Phase 1 ([`select_within`]) computes the squared separations
+//! of a particle from every candidate of its group in one dense loop and
+//! keeps, in candidate order, those within a radius a little larger than H
+//! (the particle's *near list*). Phase 2 ([`density_sums`]) runs the kernel
+//! over the near list with q clamped to 1, where every kernel shape is
+//! exactly zero, so the loop has no branch and vectorises. The h solve
+//! repeats only phase 2 while H stays inside the near radius.
+//!
+//! Both phases add their terms in a fixed order: candidate order (a total
+//! order over the particles, see `neighbours::tree`) and fixed lanes. The
+//! near list of a particle is the set of particles within its near radius,
+//! whatever superset it was cut from, so the sums do not depend on the
+//! group, the thread or the tree.
 
 use crate::kernel::Kernel;
 use crate::math::Vec3;
 use crate::neighbours::{Boundary, Candidates};
 
-/// Per-thread buffers of the two-phase pair loop.
+/// Accumulator lanes of the dense pair loops.
+pub const LANES: usize = 4;
+
+/// Sum of the lanes in a fixed order; `+ 0.0` turns a −0 into +0.
+#[inline(always)]
+pub fn lane_sum(a: [f64; LANES]) -> f64 {
+    ((a[0] + a[1]) + (a[2] + a[3])) + 0.0
+}
+
+/// Per-thread buffers of the pair loops.
 #[derive(Debug, Default, Clone)]
 pub struct PairScratch {
     /// Squared distances of all candidates.
     pub all: Vec<f64>,
-    /// Squared distances of the candidates inside the support.
+    /// The near list: squared distances…
     pub r2: Vec<f64>,
-    /// Their weights.
+    /// …weights…
     pub w: Vec<f64>,
-    /// Their displacements x_b − x_a (only filled by loops that need them).
-    pub dx: Vec<Vec3>,
+    /// …and displacements x_b − x_a, by component (filled only when asked
+    /// for).
+    pub dx: [Vec<f64>; 3],
+    index: Vec<u32>,
+    /// Length of the near list.
+    pub len: usize,
 }
 
 /// The sums that fix ρ(H) and its derivative, in units of σ / H³:
@@ -29,90 +56,97 @@ pub struct DensitySums {
     pub count: u32,
 }
 
-/// Phase 1 of every pair loop: the candidates inside the support of a
-/// particle at `xa`, as squared separations and weights in candidate order.
-/// The separations are computed in one dense (vectorised) loop; the
-/// selection then stores unconditionally and advances its cursor by the
-/// comparison, so neither loop has a branch to mispredict.
+/// Phase 1: fills the near list of a particle at `xa` with the candidates
+/// closer than `radius`, in candidate order, with their displacements when
+/// `with_dx`. The selection stores unconditionally and advances its cursor
+/// by the comparison: no branch to mispredict.
 #[inline]
-pub fn select_inside<B: Boundary>(
+pub fn select_within<B: Boundary>(
     bnd: &B,
     xa: Vec3,
-    h: f64,
+    radius: f64,
     c: &Candidates,
     out: &mut PairScratch,
+    with_dx: bool,
 ) -> usize {
     let n = c.len();
-    out.all.resize(n, 0.0);
-    out.r2.resize(n + 1, 0.0);
-    out.w.resize(n + 1, 0.0);
-    let all = &mut out.all[..n];
     let (xs, ys, zs) = (&c.x[..n], &c.y[..n], &c.z[..n]);
+    out.all.resize(n, 0.0);
+    let all = &mut out.all[..n];
     for j in 0..n {
         let dx = bnd.separation(xs[j] - xa[0], 0);
         let dy = bnd.separation(ys[j] - xa[1], 1);
         let dz = bnd.separation(zs[j] - xa[2], 2);
         all[j] = dx * dx + dy * dy + dz * dz;
     }
-    let h2 = h * h;
+    let r2max = radius * radius;
+    out.r2.resize(n + LANES, 0.0);
+    out.w.resize(n + LANES, 0.0);
     let (r2s, ws, cw) = (&mut out.r2[..], &mut out.w[..], &c.w[..n]);
+    if !with_dx {
+        let mut k = 0;
+        for j in 0..n {
+            let r2 = all[j];
+            r2s[k] = r2;
+            ws[k] = cw[j];
+            k += (r2 < r2max) as usize;
+        }
+        out.len = k;
+        return k;
+    }
+    // Select indices only, then fetch what the kept pairs need.
+    out.index.resize(n + LANES, 0);
     let mut k = 0;
     for j in 0..n {
-        let r2 = all[j];
-        r2s[k] = r2;
-        ws[k] = cw[j];
-        k += (r2 < h2) as usize;
+        out.index[k] = j as u32;
+        k += (all[j] < r2max) as usize;
     }
+    for d in out.dx.iter_mut() {
+        d.resize(k, 0.0);
+    }
+    let [dxs, dys, dzs] = &mut out.dx;
+    for (m, &j) in out.index[..k].iter().enumerate() {
+        let j = j as usize;
+        r2s[m] = all[j];
+        ws[m] = cw[j];
+        dxs[m] = bnd.separation(xs[j] - xa[0], 0);
+        dys[m] = bnd.separation(ys[j] - xa[1], 1);
+        dzs[m] = bnd.separation(zs[j] - xa[2], 2);
+    }
+    out.len = k;
     k
 }
 
-/// ρ-sums of a particle at `xa` with support `h` over candidates whose
-/// weights are masses. Phase 2 runs the kernel on the selected pairs only,
-/// a dense loop the compiler vectorises.
+/// Phase 2: the ρ-sums at support `h` over a near list whose weights are
+/// masses (any list entry beyond `h` adds an exact zero).
 #[inline]
-pub fn density_sums<K: Kernel, B: Boundary>(
-    bnd: &B,
-    xa: Vec3,
-    h: f64,
-    c: &Candidates,
-    scratch: &mut PairScratch,
-) -> DensitySums {
-    let k = select_inside(bnd, xa, h, c, scratch);
-    let inv_h2 = 1.0 / (h * h);
-    let (r2s, ws) = (&scratch.r2[..k], &scratch.w[..k]);
-    // Four independent accumulators in a fixed lane pattern: vectorisable,
-    // and the order of the additions is still a function of the candidate
-    // order alone.
+pub fn density_sums<K: Kernel>(near: &PairScratch, h: f64) -> DensitySums {
+    let k = near.len;
+    let h2 = h * h;
+    let inv_h2 = 1.0 / h2;
+    let (r2s, ws) = (&near.r2[..k], &near.w[..k]);
     let mut s0 = [0.0; LANES];
     let mut s2 = [0.0; LANES];
+    let mut count = [0u32; LANES];
     let chunks = k / LANES;
+    let mut term = |l: usize, j: usize| {
+        let q2 = r2s[j] * inv_h2;
+        let q = q2.sqrt().min(1.0);
+        s0[l] += ws[j] * K::f(q);
+        s2[l] += ws[j] * q2 * K::df_over_q(q);
+        count[l] += (r2s[j] < h2) as u32;
+    };
     for c in 0..chunks {
         for l in 0..LANES {
-            let j = c * LANES + l;
-            let q2 = r2s[j] * inv_h2;
-            let q = q2.sqrt();
-            s0[l] += ws[j] * K::f(q);
-            s2[l] += ws[j] * q2 * K::df_over_q(q);
+            term(l, c * LANES + l);
         }
     }
     for j in chunks * LANES..k {
-        let q2 = r2s[j] * inv_h2;
-        let q = q2.sqrt();
-        s0[0] += ws[j] * K::f(q);
-        s2[0] += ws[j] * q2 * K::df_over_q(q);
+        term(0, j);
     }
     DensitySums {
         s0: lane_sum(s0),
         s2: lane_sum(s2),
-        count: k as u32,
+        count: count.iter().sum(),
     }
-}
-
-/// Accumulator lanes of the dense pair loops.
-pub const LANES: usize = 4;
-
-/// Sum of the lanes in a fixed order.
-#[inline(always)]
-pub fn lane_sum(a: [f64; LANES]) -> f64 {
-    (a[0] + a[1]) + (a[2] + a[3])
 }
