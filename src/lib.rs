@@ -18,5 +18,6 @@ pub mod math;
 pub mod neighbours;
 pub mod particles;
 pub mod problems;
+pub mod progress;
 pub mod scene;
 pub mod units;

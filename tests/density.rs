@@ -46,7 +46,7 @@ fn solve<K: Kernel, B: Boundary>(
         },
         h_guess: (3.0 * n * sim_box.volume() / (4.0 * PI * np as f64)).cbrt(),
     };
-    let report = solve_density::<K, B>(bnd, &mut p, &groups, &tree, &params).unwrap();
+    let report = solve_density::<K, B>(bnd, &mut p, &groups, &tree, &params, &()).unwrap();
     (p, report, groups)
 }
 
@@ -197,7 +197,7 @@ fn partition_of_unity_of_lattice_is_one_and_random_scatters() {
     let pos = lattice_positions(8000, [1.0; 3]).unwrap();
     let (mut p, _, groups) = solve::<WendlandC4, _>(&bnd, pos, b, 200.0, 1e-8);
     let tree = NeighbourTree::build(&groups, &b);
-    let (m, _) = partition_of_unity::<WendlandC4, _>(&bnd, &mut p, &groups, &tree);
+    let (m, _) = partition_of_unity::<WendlandC4, _>(&bnd, &mut p, &groups, &tree, &());
     for mi in &m {
         assert!((mi.m0 - 1.0).abs() < 1e-10, "lattice M0 {}", mi.m0);
         assert!(mi.grad < 1e-10 && mi.m1 < 1e-10);
@@ -205,7 +205,7 @@ fn partition_of_unity_of_lattice_is_one_and_random_scatters() {
     let pos = random_positions(8000, [1.0; 3], 3);
     let (mut p, _, groups) = solve::<WendlandC4, _>(&bnd, pos, b, 200.0, 1e-8);
     let tree = NeighbourTree::build(&groups, &b);
-    let (m, _) = partition_of_unity::<WendlandC4, _>(&bnd, &mut p, &groups, &tree);
+    let (m, _) = partition_of_unity::<WendlandC4, _>(&bnd, &mut p, &groups, &tree, &());
     let mean = m.iter().map(|x| x.m0).sum::<f64>() / m.len() as f64;
     let std = (m.iter().map(|x| (x.m0 - mean).powi(2)).sum::<f64>() / m.len() as f64).sqrt();
     assert!((mean - 1.0).abs() < 2e-2, "random mean M0 {mean}");
@@ -248,8 +248,8 @@ fn results_do_not_depend_on_group_size() {
             h_max: 0.4999,
             h_guess: 0.19,
         };
-        solve_density::<WendlandC4, _>(&bnd, &mut p, &groups, &tree, &params).unwrap();
-        partition_of_unity::<WendlandC4, _>(&bnd, &mut p, &groups, &tree);
+        solve_density::<WendlandC4, _>(&bnd, &mut p, &groups, &tree, &params, &()).unwrap();
+        partition_of_unity::<WendlandC4, _>(&bnd, &mut p, &groups, &tree, &());
         p
     };
     let a = run(4);

@@ -115,10 +115,11 @@ fn one<K: Kernel, B: Boundary>(
     params: &DensityParams,
 ) -> Result<Timing, String> {
     let t = Instant::now();
-    let rep = solve_density::<K, B>(bnd, parts, groups, tree, params).map_err(|e| e.to_string())?;
+    let rep =
+        solve_density::<K, B>(bnd, parts, groups, tree, params, &()).map_err(|e| e.to_string())?;
     let solve_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let (_, pou_pairs) = partition_of_unity::<K, B>(bnd, parts, groups, tree);
+    let (_, pou_pairs) = partition_of_unity::<K, B>(bnd, parts, groups, tree, &());
     let pou_s = t.elapsed().as_secs_f64();
     // The M0 pass makes one query per group: time the queries alone.
     let volume: Vec<f64> = parts

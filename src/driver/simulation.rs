@@ -16,7 +16,9 @@ use crate::kernel::Kernel;
 use crate::neighbours::{Boundary, NeighbourTree, SimBox};
 use crate::particles::{check_coincident, Particles};
 use crate::scene::RunPlan;
+use indicatif::{ProgressBar, ProgressStyle};
 use std::f64::consts::PI;
+use std::io::IsTerminal;
 use std::marker::PhantomData;
 use std::ops::Range;
 use std::time::Instant;
@@ -137,6 +139,24 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         Ok(())
     }
 
+    /// A progress bar over this rank's particles: drawn on rank 0 when
+    /// stderr is a terminal, hidden (and nearly free) otherwise.
+    fn stage_bar(&self, what: &'static str) -> ProgressBar {
+        let n = self.own_particles().len() as u64;
+        if !(self.opts.verbose && std::io::stderr().is_terminal()) {
+            return ProgressBar::hidden();
+        }
+        let bar = ProgressBar::new(n);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "  {msg:<20} [{elapsed_precise}] {wide_bar} {percent:>3}% eta {eta}",
+            )
+            .expect("valid template"),
+        );
+        bar.set_message(what);
+        bar
+    }
+
     fn own_particles(&self) -> Range<usize> {
         let g = &self.groups[self.own_groups.clone()];
         match (g.first(), g.last()) {
@@ -163,8 +183,11 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             h_guess: h_guess.min(h_max),
         };
         let groups = &self.groups[self.own_groups.clone()];
-        let report = solve_density::<K, B>(&self.bnd, &mut self.parts, groups, tree, &params)
-            .map_err(|e| e.to_string())?;
+        let bar = self.stage_bar("density: h solve");
+        let report = solve_density::<K, B>(&self.bnd, &mut self.parts, groups, tree, &params, &bar)
+            .map_err(|e| e.to_string());
+        bar.finish_and_clear();
+        let report = report?;
         let own = self.own_particles();
         gather_field(self.comm, &mut self.parts.h, own.clone());
         gather_field(self.comm, &mut self.parts.rho, own.clone());
@@ -175,7 +198,10 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
 
     fn partition_of_unity(&mut self, tree: &NeighbourTree) -> (PouStats, u64) {
         let groups = &self.groups[self.own_groups.clone()];
-        let (moments, pairs) = partition_of_unity::<K, B>(&self.bnd, &mut self.parts, groups, tree);
+        let bar = self.stage_bar("partition of unity");
+        let (moments, pairs) =
+            partition_of_unity::<K, B>(&self.bnd, &mut self.parts, groups, tree, &bar);
+        bar.finish_and_clear();
         let own = self.own_particles();
         gather_field(self.comm, &mut self.parts.m0, own);
         (pou_stats(self.comm, &moments), pairs)

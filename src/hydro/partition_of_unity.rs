@@ -15,6 +15,7 @@ use crate::kernel::Kernel;
 use crate::math::{norm, Vec3};
 use crate::neighbours::{Boundary, Candidates, NeighbourTree};
 use crate::particles::Particles;
+use crate::progress::Progress;
 use rayon::prelude::*;
 
 /// Per-particle moments of one particle.
@@ -92,6 +93,7 @@ pub fn partition_of_unity<K: Kernel, B: Boundary>(
     parts: &mut Particles,
     groups: &[Group],
     tree: &NeighbourTree,
+    progress: &impl Progress,
 ) -> (Vec<Moments>, u64) {
     let p: &Particles = parts;
     let volume: Vec<f64> = p.mass.iter().zip(&p.rho).map(|(m, r)| m / r).collect();
@@ -102,9 +104,12 @@ pub fn partition_of_unity<K: Kernel, B: Boundary>(
             |(cand, scratch), g| {
                 let h_max = p.h[g.range()].iter().copied().fold(0.0, f64::max);
                 cand.gather(tree, g.centre, g.extent + h_max, &p.pos, &volume);
-                g.range()
+                let m = g
+                    .range()
                     .map(|i| moments::<K, B>(bnd, p.pos[i], p.h[i], cand, scratch))
-                    .collect()
+                    .collect();
+                progress.advance(g.range().len() as u64);
+                m
             },
         )
         .collect();

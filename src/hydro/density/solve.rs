@@ -21,6 +21,7 @@ use crate::domain::Group;
 use crate::kernel::Kernel;
 use crate::neighbours::{Boundary, Candidates, NeighbourTree};
 use crate::particles::Particles;
+use crate::progress::Progress;
 use rayon::prelude::*;
 use std::f64::consts::PI;
 use std::fmt;
@@ -148,20 +149,26 @@ struct GroupResult {
 }
 
 /// Solves H, ρ, Ω and the neighbour count of every particle, in parallel
-/// over groups. Particles with `h > 0` start from it.
+/// over groups. Particles with `h > 0` start from it. `progress` advances
+/// by the particles of each finished group.
 pub fn solve_density<K: Kernel, B: Boundary>(
     bnd: &B,
     parts: &mut Particles,
     groups: &[Group],
     tree: &NeighbourTree,
     params: &DensityParams,
+    progress: &impl Progress,
 ) -> Result<DensityReport, DensityError> {
     let p: &Particles = parts;
     let results: Vec<GroupResult> = groups
         .par_iter()
         .map_init(
             || (Candidates::default(), PairScratch::default()),
-            |(cand, near), g| solve_group::<K, B>(bnd, p, g, tree, params, cand, near),
+            |(cand, near), g| {
+                let r = solve_group::<K, B>(bnd, p, g, tree, params, cand, near);
+                progress.advance(g.range().len() as u64);
+                r
+            },
         )
         .collect::<Result<_, _>>()?;
     let mut report = DensityReport::default();
