@@ -1,0 +1,161 @@
+//! The command line: check, run, ic and --set, end to end on the binary.
+
+mod common;
+use common::*;
+
+#[test]
+fn check_prints_resolved_parameters_and_pipeline() {
+    let d = scratch("check");
+    let s = scene(
+        &d,
+        "[initial_conditions]\ngenerator = \"halton\"\nn_particles = 40000\n\n\
+         [sph.neighbours]\nscaling = \"zhu\"\nn_ref = 100\nn_particles_ref = 10000\n",
+    );
+    let o = run(&["check", s.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    // n = 100 (40000 / 10000)^0.5 = 200.
+    assert!(text.contains("sph.neighbours.n = 200"), "{text}");
+    assert!(
+        text.contains("pipeline") && text.contains("density") && text.contains("pou"),
+        "{text}"
+    );
+    assert!(text.contains("G = 1.0"), "{text}");
+    assert!(!d.join("output").exists());
+}
+
+#[test]
+fn set_overrides_reach_the_snapshot() {
+    let d = scratch("set");
+    let s = scene(&d, &small_scene("random", 3000, 100));
+    let out = d.join("out");
+    let o = run(&[
+        "run",
+        s.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "initial_conditions.generator=halton",
+        "--set",
+        "sph.neighbours.n=120",
+        "--set",
+        "sph.kernel=wendland_c6",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let f = hdf5::File::open(out.join("snapshot_0000.hdf5")).unwrap();
+    let p = f.group("Parameters").unwrap();
+    let n: f64 = p.attr("sph.neighbours.n").unwrap().read_scalar().unwrap();
+    assert_eq!(n, 120.0);
+    let k: hdf5::types::FixedAscii<16> = p.attr("sph.kernel").unwrap().read_scalar().unwrap();
+    assert_eq!(k.as_str(), "wendland_c6");
+    let g: hdf5::types::FixedAscii<16> = p
+        .attr("initial_conditions.generator")
+        .unwrap()
+        .read_scalar()
+        .unwrap();
+    assert_eq!(g.as_str(), "halton");
+}
+
+#[test]
+fn gadget_style_ic_with_f32_coordinates_u32_ids_and_mass_table() {
+    let d = scratch("gadget");
+    let ic = d.join("ic.hdf5");
+    let pos = random_positions(3000, 21);
+    {
+        let f = hdf5::File::create(&ic).unwrap();
+        let h = f.create_group("Header").unwrap();
+        h.new_attr::<f64>()
+            .create("BoxSize")
+            .unwrap()
+            .write_scalar(&1.0)
+            .unwrap();
+        h.new_attr_builder()
+            .with_data(&[1.0 / 3000.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+            .create("MassTable")
+            .unwrap();
+        let g = f.create_group("PartType0").unwrap();
+        let flat: Vec<f32> = pos.iter().flatten().map(|&x| x as f32).collect();
+        let arr = ndarray::Array2::from_shape_vec((3000, 3), flat).unwrap();
+        g.new_dataset_builder()
+            .with_data(&arr)
+            .create("Coordinates")
+            .unwrap();
+        let ids: Vec<u32> = (0..3000).map(|i| 10 + 2 * i).collect();
+        g.new_dataset_builder()
+            .with_data(&ndarray::Array1::from(ids))
+            .create("ParticleIDs")
+            .unwrap();
+    }
+    let s = scene(
+        &d,
+        &format!(
+            "[initial_conditions]\ngenerator = \"file\"\nfile = \"{}\"\n\n[sph.neighbours]\nn = 100\n",
+            ic.display()
+        ),
+    );
+    let out = d.join("out");
+    let o = run(&["run", s.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let snap = out.join("snapshot_0000.hdf5");
+    let mut ids = read_u64(&snap, "PartType0/ParticleIDs");
+    ids.sort_unstable();
+    assert_eq!(ids, (0..3000).map(|i| 10 + 2 * i).collect::<Vec<u64>>());
+    let m = read_f64(&snap, "PartType0/Masses");
+    assert!(m.iter().all(|&x| (x - 1.0 / 3000.0).abs() < 1e-18));
+    let rho = read_f64(&snap, "PartType0/Density");
+    let h = read_f64(&snap, "PartType0/SmoothingLength");
+    for i in 0..rho.len() {
+        let n_eff = 4.0 * std::f64::consts::PI / 3.0 * h[i].powi(3) * rho[i] / m[i];
+        assert!((n_eff / 100.0 - 1.0).abs() < 1.01e-6, "n_eff {n_eff}");
+    }
+}
+
+#[test]
+fn snapshot_and_diagnostics_do_not_depend_on_threads() {
+    let d = scratch("threads");
+    let s = scene(&d, &small_scene("random", 6000, 128));
+    let mut snaps = Vec::new();
+    for t in ["1", "2"] {
+        let out = d.join(format!("out{t}"));
+        let o = run(&[
+            "run",
+            s.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            t,
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        snaps.push(out.join("snapshot_0000.hdf5"));
+    }
+    for name in [
+        "Density",
+        "SmoothingLength",
+        "PartitionOfUnity",
+        "Coordinates",
+    ] {
+        let key = format!("PartType0/{name}");
+        assert_eq!(
+            read_f64(&snaps[0], &key),
+            read_f64(&snaps[1], &key),
+            "{name}"
+        );
+    }
+    assert_eq!(
+        read_u64(&snaps[0], "PartType0/ParticleIDs"),
+        read_u64(&snaps[1], "PartType0/ParticleIDs")
+    );
+}
+
+#[test]
+fn failed_write_leaves_no_partial_snapshot() {
+    let d = scratch("readonly");
+    let s = scene(&d, &small_scene("random", 3000, 100));
+    // The output "folder" is a file: the run must fail cleanly.
+    let out = d.join("out");
+    std::fs::write(&out, b"in the way").unwrap();
+    let o = run(&["run", s.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("output folder"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&out).unwrap(), b"in the way");
+}
