@@ -14,6 +14,8 @@ pub struct Group {
     pub centre: Vec3,
     /// Largest distance of a member from `centre`.
     pub extent: f64,
+    /// Half-widths of the members' bounding box (centred on `centre`).
+    pub half: Vec3,
 }
 
 impl Group {
@@ -82,6 +84,11 @@ fn make_group(start: usize, end: usize, pos: &[Vec3]) -> Group {
         end,
         centre,
         extent,
+        half: [
+            0.5 * (hi[0] - lo[0]),
+            0.5 * (hi[1] - lo[1]),
+            0.5 * (hi[2] - lo[2]),
+        ],
     }
 }
 

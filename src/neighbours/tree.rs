@@ -93,23 +93,9 @@ impl NeighbourTree {
                 .unsorted()
                 .execute(),
         };
-        let mut hits: Vec<u32> = found
-            .into_iter()
-            .filter(|r| {
-                let e = radius + self.groups[r.item as usize].extent;
-                r.distance <= e * e
-            })
-            .map(|r| r.item)
-            .collect();
+        let mut hits: Vec<u32> = found.into_iter().map(|r| r.item).collect();
         hits.sort_unstable();
-        self.filter(
-            bnd,
-            centre,
-            radius,
-            hits.into_iter().map(|g| g as usize),
-            pos,
-            out,
-        )
+        self.filter(bnd, centre, radius, hits.into_iter().map(|g| g as usize), pos, out)
     }
 
     /// Particles of the given groups (ascending) within `radius`. A group
@@ -127,15 +113,19 @@ impl NeighbourTree {
         let r2 = radius * radius;
         for gi in groups {
             let g = &self.groups[gi];
-            let d = [
-                bnd.separation(g.centre[0] - centre[0], 0),
-                bnd.separation(g.centre[1] - centre[1], 1),
-                bnd.separation(g.centre[2] - centre[2], 2),
-            ];
-            let inner = radius - g.extent;
-            if inner > 0.0
-                && d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < inner * inner * (1.0 - 1e-12)
-            {
+            // Nearest and farthest points of the group's box from the centre.
+            let (mut near2, mut far2) = (0.0, 0.0);
+            for d in 0..3 {
+                let off = bnd.separation(g.centre[d] - centre[d], d).abs();
+                let near = (off - g.half[d]).max(0.0);
+                let far = off + g.half[d];
+                near2 += near * near;
+                far2 += far * far;
+            }
+            if near2 > r2 {
+                continue;
+            }
+            if far2 < r2 * (1.0 - 1e-12) {
                 out.extend(g.start as u32..g.end as u32);
                 continue;
             }
