@@ -13,7 +13,7 @@ use crate::domain::Group;
 use crate::hydro::density::{lane_sum, select_within, PairScratch, LANES};
 use crate::kernel::Kernel;
 use crate::math::{norm, Vec3};
-use crate::neighbours::{Boundary, Candidates, NeighbourTree};
+use crate::neighbours::{Boundary, Candidates, NeighbourTree, Open};
 use crate::particles::Particles;
 use crate::progress::Progress;
 use rayon::prelude::*;
@@ -106,7 +106,14 @@ pub fn partition_of_unity<K: Kernel, B: Boundary>(
                 cand.gather(tree, g.centre, g.extent + h_max, &p.pos, &volume);
                 let m = g
                     .range()
-                    .map(|i| moments::<K, B>(bnd, p.pos[i], p.h[i], cand, scratch))
+                    .map(|i| {
+                        let (x, h) = (p.pos[i], p.h[i]);
+                        if bnd.contains_ball(x, h) {
+                            moments::<K, Open>(&Open, x, h, cand, scratch)
+                        } else {
+                            moments::<K, B>(bnd, x, h, cand, scratch)
+                        }
+                    })
                     .collect();
                 progress.advance(g.range().len() as u64);
                 m

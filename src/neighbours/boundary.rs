@@ -66,6 +66,12 @@ pub trait Boundary: Copy + Send + Sync {
     /// The separation along dimension `d` of a difference `dx` of two
     /// positions inside the box.
     fn separation(&self, dx: f64, d: usize) -> f64;
+
+    /// True when the ball of radius `r` about `c` stays inside the box, so
+    /// that every point closer than `r` to `c` is closer as a plain
+    /// difference too: loops over such a ball may use [`Open`], which
+    /// gives the same bits without the wrap.
+    fn contains_ball(&self, c: Vec3, r: f64) -> bool;
 }
 
 /// Open (vacuum) boundaries: the difference itself.
@@ -76,6 +82,11 @@ impl Boundary for Open {
     #[inline(always)]
     fn separation(&self, dx: f64, _d: usize) -> f64 {
         dx
+    }
+
+    #[inline(always)]
+    fn contains_ball(&self, _c: Vec3, _r: f64) -> bool {
+        true
     }
 }
 
@@ -90,5 +101,10 @@ impl Boundary for Periodic {
     #[inline(always)]
     fn separation(&self, dx: f64, d: usize) -> f64 {
         min_image(dx, self.size[d])
+    }
+
+    #[inline(always)]
+    fn contains_ball(&self, c: Vec3, r: f64) -> bool {
+        (0..3).all(|d| c[d] - r >= 0.0 && c[d] + r < self.size[d])
     }
 }

@@ -19,7 +19,7 @@
 use super::sums::{density_sums, select_within, PairScratch};
 use crate::domain::Group;
 use crate::kernel::Kernel;
-use crate::neighbours::{Boundary, Candidates, NeighbourTree};
+use crate::neighbours::{Boundary, Candidates, NeighbourTree, Open};
 use crate::particles::Particles;
 use crate::progress::Progress;
 use rayon::prelude::*;
@@ -238,7 +238,11 @@ fn solve_group<K: Kernel, B: Boundary>(
                     cand.gather(tree, g.centre, r, &p.pos, &p.mass);
                     out.report.queries += 1;
                 }
-                select_within(bnd, xa, near_radius, cand, near, false);
+                if bnd.contains_ball(xa, near_radius) {
+                    select_within(&Open, xa, near_radius, cand, near, false);
+                } else {
+                    select_within(bnd, xa, near_radius, cand, near, false);
+                }
                 out.report.candidates += cand.len() as u64;
             }
             let s = density_sums::<K>(near, m.h);
