@@ -56,8 +56,8 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
         args.group_size
     );
     println!(
-        "{:>6} {:>9} {:>8} {:>11} {:>11} {:>11} {:>8} {:>9}",
-        "n", "solve s", "M0 s", "evals/s/c", "cand/s/c", "useful %", "iters", "query %"
+        "{:>6} {:>9} {:>8} {:>11} {:>11} {:>11} {:>8} {:>8} {:>9}",
+        "n", "solve s", "M0 s", "evals/s/c", "cand/s/c", "useful %", "iters", "scans", "query %"
     );
     for &n in &args.neighbours {
         let h_guess = (3.0 * n / (4.0 * PI * parts.len() as f64)).cbrt();
@@ -83,7 +83,7 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
         let r = bench(&mut parts)?;
         let cores = threads as f64;
         println!(
-            "{:>6} {:>9.3} {:>8.3} {:>11.3e} {:>11.3e} {:>10.1}% {:>8.2} {:>8.1}%",
+            "{:>6} {:>9.3} {:>8.3} {:>11.3e} {:>11.3e} {:>10.1}% {:>8.2} {:>8.2} {:>8.1}%",
             n,
             r.solve_s,
             r.pou_s,
@@ -91,6 +91,7 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
             r.candidates as f64 / r.solve_s / cores,
             100.0 * r.evals_solve as f64 / r.candidates as f64,
             r.iterations,
+            r.scans,
             100.0 * r.query_s / r.pou_s.max(1e-12),
         );
     }
@@ -105,6 +106,7 @@ struct Timing {
     evals_solve: u64,
     candidates: u64,
     iterations: f64,
+    scans: f64,
 }
 
 fn one<K: Kernel, B: Boundary>(
@@ -147,5 +149,6 @@ fn one<K: Kernel, B: Boundary>(
         evals_solve: rep.pair_interactions,
         candidates: rep.candidates,
         iterations: rep.total_iterations as f64 / parts.len() as f64,
+        scans: rep.near_lists as f64 / parts.len() as f64,
     })
 }

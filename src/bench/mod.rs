@@ -28,7 +28,7 @@ pub struct BenchArgs {
     #[arg(long, default_value = "random")]
     pub distribution: String,
     /// Particles per group sharing one neighbour query.
-    #[arg(long, default_value_t = 32)]
+    #[arg(long, default_value_t = 24)]
     pub group_size: usize,
     /// Open boundaries instead of a periodic box.
     #[arg(long)]

@@ -16,7 +16,8 @@ pub struct SphParams {
     #[serde(default = "default_h_tolerance")]
     pub h_tolerance: f64,
     /// Largest number of particles in a group sharing one neighbour query
-    /// (default 32). A tuning knob: results do not depend on it.
+    /// (default 24, the fastest here at n = 256–1024). A tuning knob: results
+    /// do not depend on it.
     #[serde(default = "default_group_size")]
     pub group_size: usize,
     /// `[sph.neighbours]`.
@@ -29,7 +30,7 @@ fn default_h_tolerance() -> f64 {
 }
 
 fn default_group_size() -> usize {
-    32
+    24
 }
 
 impl Default for SphParams {

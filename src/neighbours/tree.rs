@@ -95,7 +95,14 @@ impl NeighbourTree {
         };
         let mut hits: Vec<u32> = found.into_iter().map(|r| r.item).collect();
         hits.sort_unstable();
-        self.filter(bnd, centre, radius, hits.into_iter().map(|g| g as usize), pos, out)
+        self.filter(
+            bnd,
+            centre,
+            radius,
+            hits.into_iter().map(|g| g as usize),
+            pos,
+            out,
+        )
     }
 
     /// Particles of the given groups (ascending) within `radius`. A group

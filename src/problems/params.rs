@@ -106,6 +106,11 @@ impl IcParams {
     /// Checks the values a generator needs.
     pub fn validate(&self) -> Result<(), String> {
         if self.generator == Generator::File {
+            if self.n_particles.is_some() {
+                return Err("initial_conditions.n_particles is read from the file with \
+                            generator = \"file\"; drop the key"
+                    .into());
+            }
             if self.file.is_none() {
                 return Err("initial_conditions.generator = \"file\" needs \
                             initial_conditions.file = \"PATH.hdf5\""

@@ -16,7 +16,7 @@
 //! rerun only the kernel over the near list until H outgrows it. The group
 //! re-queries only when a member's sphere leaves the candidates' sphere.
 
-use super::sums::{density_sums, select_within, PairScratch};
+use super::sums::{density_sums, select_within, tighten, PairScratch};
 use crate::domain::Group;
 use crate::kernel::Kernel;
 use crate::neighbours::{Boundary, Candidates, NeighbourTree, Open};
@@ -26,6 +26,11 @@ use rayon::prelude::*;
 use std::f64::consts::PI;
 use std::fmt;
 
+/// A near list more than this factor beyond H is cut down to…
+const TIGHTEN_ABOVE: f64 = 1.08;
+/// …this factor beyond H (taken from the list itself, which costs a pass
+/// over the list, not over the candidates).
+const TIGHT_MARGIN: f64 = 1.04;
 /// Iterations after which the solve falls back to pure bisection.
 const NEWTON_ITERATIONS: u32 = 30;
 /// Iterations after which a particle is declared unconverged.
@@ -61,6 +66,8 @@ pub struct DensityReport {
     pub candidates: u64,
     /// Tree queries.
     pub queries: u64,
+    /// Near lists cut from the full candidate sets.
+    pub near_lists: u64,
     /// Largest iteration count of a particle.
     pub max_iterations: u32,
     /// Sum over particles of their iteration counts.
@@ -72,6 +79,7 @@ impl DensityReport {
         self.pair_interactions += o.pair_interactions;
         self.candidates += o.candidates;
         self.queries += o.queries;
+        self.near_lists += o.near_lists;
         self.max_iterations = self.max_iterations.max(o.max_iterations);
         self.total_iterations += o.total_iterations;
         self
@@ -229,6 +237,11 @@ fn solve_group<K: Kernel, B: Boundary>(
         };
         let mut near_radius = 0.0;
         loop {
+            if m.h <= near_radius && near_radius > TIGHTEN_ABOVE * m.h {
+                // H settled well inside the list: cut a tighter one from it.
+                near_radius = (TIGHT_MARGIN * m.h).min(near_radius);
+                tighten(near, near_radius);
+            }
             if m.h > near_radius {
                 // A new near list, a little beyond H (never past the
                 // bracket's upper end), from candidates that cover it.
@@ -244,6 +257,7 @@ fn solve_group<K: Kernel, B: Boundary>(
                     select_within(bnd, xa, near_radius, cand, near, false);
                 }
                 out.report.candidates += cand.len() as u64;
+                out.report.near_lists += 1;
             }
             let s = density_sums::<K>(near, m.h);
             m.iterations += 1;

@@ -117,6 +117,22 @@ pub fn select_within<B: Boundary>(
     k
 }
 
+/// Keeps, in order, the near-list entries closer than `radius` (a radius
+/// inside the list's own): the list is then exactly the one
+/// [`select_within`] would cut at `radius`.
+#[inline]
+pub fn tighten(near: &mut PairScratch, radius: f64) {
+    let r2max = radius * radius;
+    let mut k = 0;
+    for j in 0..near.len {
+        let r2 = near.r2[j];
+        near.r2[k] = r2;
+        near.w[k] = near.w[j];
+        k += (r2 < r2max) as usize;
+    }
+    near.len = k;
+}
+
 /// Phase 2: the ρ-sums at support `h` over a near list whose weights are
 /// masses (any list entry beyond `h` adds an exact zero).
 #[inline]
