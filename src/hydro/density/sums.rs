@@ -166,3 +166,77 @@ pub fn density_sums<K: Kernel>(near: &PairScratch, h: f64) -> DensitySums {
         count: count.iter().sum(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::domain::{build_groups, sort_order};
+    use crate::kernel::WendlandC4;
+    use crate::neighbours::{NeighbourTree, Open, Periodic, SimBox};
+    use crate::problems::random_positions;
+
+    fn setup() -> (Vec<Vec3>, Vec<f64>, NeighbourTree, SimBox) {
+        let b = SimBox {
+            lo: [0.0; 3],
+            size: [1.0; 3],
+            periodic: true,
+        };
+        let pos = random_positions(3000, b.size, 13);
+        let ids: Vec<u64> = (0..3000).collect();
+        let (keys, order) = sort_order(&pos, &ids, &b);
+        let pos: Vec<Vec3> = order.iter().map(|&i| pos[i]).collect();
+        let groups = build_groups(&keys, &pos, 24);
+        (
+            pos,
+            vec![1.0 / 3000.0; 3000],
+            NeighbourTree::build(&groups, &b),
+            b,
+        )
+    }
+
+    #[test]
+    fn tightened_near_list_is_the_fresh_selection() {
+        let (pos, w, tree, b) = setup();
+        let bnd = Periodic { size: b.size };
+        let mut c = Candidates::default();
+        let xa = pos[1234];
+        c.gather(&tree, xa, 0.3, &pos, &w);
+        let mut wide = PairScratch::default();
+        select_within(&bnd, xa, 0.25, &c, &mut wide, false);
+        tighten(&mut wide, 0.17);
+        let mut fresh = PairScratch::default();
+        select_within(&bnd, xa, 0.17, &c, &mut fresh, false);
+        assert_eq!(wide.len, fresh.len);
+        assert_eq!(wide.r2[..wide.len], fresh.r2[..fresh.len]);
+        assert_eq!(
+            density_sums::<WendlandC4>(&wide, 0.16),
+            density_sums::<WendlandC4>(&fresh, 0.16)
+        );
+    }
+
+    #[test]
+    fn open_and_periodic_agree_bit_for_bit_inside_the_box() {
+        let (pos, w, tree, b) = setup();
+        let bnd = Periodic { size: b.size };
+        let mut c = Candidates::default();
+        let mut checked = 0;
+        for a in (0..pos.len()).step_by(50) {
+            let (xa, r) = (pos[a], 0.15);
+            if !bnd.contains_ball(xa, r) {
+                continue;
+            }
+            // Candidates from a wider ball, which may wrap across the edge.
+            c.gather(&tree, xa, 0.3, &pos, &w);
+            let (mut p, mut o) = (PairScratch::default(), PairScratch::default());
+            select_within(&bnd, xa, r, &c, &mut p, false);
+            select_within(&Open, xa, r, &c, &mut o, false);
+            assert_eq!(p.r2[..p.len], o.r2[..o.len]);
+            assert_eq!(
+                density_sums::<WendlandC4>(&p, 0.14),
+                density_sums::<WendlandC4>(&o, 0.14)
+            );
+            checked += 1;
+        }
+        assert!(checked > 5);
+    }
+}
