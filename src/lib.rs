@@ -20,4 +20,5 @@ pub mod particles;
 pub mod problems;
 pub mod progress;
 pub mod scene;
+pub mod simd;
 pub mod units;

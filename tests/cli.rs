@@ -159,3 +159,35 @@ fn failed_write_leaves_no_partial_snapshot() {
     assert!(stderr(&o).contains("output folder"), "{}", stderr(&o));
     assert_eq!(std::fs::read(&out).unwrap(), b"in the way");
 }
+
+#[test]
+fn avx2_and_baseline_loops_give_the_same_bits() {
+    let d = scratch("simd");
+    let s = scene(&d, &small_scene("random", 6000, 128));
+    let mut snaps = Vec::new();
+    for simd in ["baseline", "auto"] {
+        let out = d.join(format!("out-{simd}"));
+        let o = consph()
+            .args([
+                "run",
+                s.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--threads",
+                "1",
+            ])
+            .env("CONSPH_SIMD", simd)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        snaps.push(out.join("snapshot_0000.hdf5"));
+    }
+    for name in ["Density", "SmoothingLength", "PartitionOfUnity"] {
+        let key = format!("PartType0/{name}");
+        assert_eq!(
+            read_f64(&snaps[0], &key),
+            read_f64(&snaps[1], &key),
+            "{name}"
+        );
+    }
+}

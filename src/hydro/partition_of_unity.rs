@@ -33,7 +33,7 @@ pub struct Moments {
 
 /// The moments of a particle at `xa` with support `h` over candidates whose
 /// weights are volumes m_b / ρ_b.
-#[inline]
+#[inline(always)]
 pub fn moments<K: Kernel, B: Boundary>(
     bnd: &B,
     xa: Vec3,
@@ -85,6 +85,64 @@ pub fn moments<K: Kernel, B: Boundary>(
     }
 }
 
+/// The moments of one group's members, from one shared query.
+#[inline(always)]
+fn group_moments<K: Kernel, B: Boundary>(
+    bnd: &B,
+    p: &Particles,
+    volume: &[f64],
+    g: &Group,
+    tree: &NeighbourTree,
+    cand: &mut Candidates,
+    scratch: &mut PairScratch,
+) -> Vec<Moments> {
+    let h_max = p.h[g.range()].iter().copied().fold(0.0, f64::max);
+    cand.gather(tree, g.centre, g.extent + h_max, &p.pos, volume);
+    g.range()
+        .map(|i| {
+            let (x, h) = (p.pos[i], p.h[i]);
+            if bnd.contains_ball(x, h) {
+                moments::<K, Open>(&Open, x, h, cand, scratch)
+            } else {
+                moments::<K, B>(bnd, x, h, cand, scratch)
+            }
+        })
+        .collect()
+}
+
+/// [`group_moments`] compiled for AVX2 when the CPU has it (same bits: no
+/// FMA).
+fn group_moments_best<K: Kernel, B: Boundary>(
+    bnd: &B,
+    p: &Particles,
+    volume: &[f64],
+    g: &Group,
+    tree: &NeighbourTree,
+    cand: &mut Candidates,
+    scratch: &mut PairScratch,
+) -> Vec<Moments> {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::use_avx2() {
+        // SAFETY: `use_avx2` is true only when the CPU supports AVX2.
+        return unsafe { group_moments_avx2::<K, B>(bnd, p, volume, g, tree, cand, scratch) };
+    }
+    group_moments::<K, B>(bnd, p, volume, g, tree, cand, scratch)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn group_moments_avx2<K: Kernel, B: Boundary>(
+    bnd: &B,
+    p: &Particles,
+    volume: &[f64],
+    g: &Group,
+    tree: &NeighbourTree,
+    cand: &mut Candidates,
+    scratch: &mut PairScratch,
+) -> Vec<Moments> {
+    group_moments::<K, B>(bnd, p, volume, g, tree, cand, scratch)
+}
+
 /// The moments of the members of `groups` (in group order), with M0 also
 /// stored in `parts.m0`; needs final H and ρ of all particles. Returns the
 /// kernel evaluations done too.
@@ -102,19 +160,7 @@ pub fn partition_of_unity<K: Kernel, B: Boundary>(
         .map_init(
             || (Candidates::default(), PairScratch::default()),
             |(cand, scratch), g| {
-                let h_max = p.h[g.range()].iter().copied().fold(0.0, f64::max);
-                cand.gather(tree, g.centre, g.extent + h_max, &p.pos, &volume);
-                let m = g
-                    .range()
-                    .map(|i| {
-                        let (x, h) = (p.pos[i], p.h[i]);
-                        if bnd.contains_ball(x, h) {
-                            moments::<K, Open>(&Open, x, h, cand, scratch)
-                        } else {
-                            moments::<K, B>(bnd, x, h, cand, scratch)
-                        }
-                    })
-                    .collect();
+                let m = group_moments_best::<K, B>(bnd, p, &volume, g, tree, cand, scratch);
                 progress.advance(g.range().len() as u64);
                 m
             },

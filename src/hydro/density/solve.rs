@@ -173,7 +173,7 @@ pub fn solve_density<K: Kernel, B: Boundary>(
         .map_init(
             || (Candidates::default(), PairScratch::default()),
             |(cand, near), g| {
-                let r = solve_group::<K, B>(bnd, p, g, tree, params, cand, near);
+                let r = solve_group_best::<K, B>(bnd, p, g, tree, params, cand, near);
                 progress.advance(g.range().len() as u64);
                 r
             },
@@ -190,6 +190,42 @@ pub fn solve_density<K: Kernel, B: Boundary>(
     Ok(report)
 }
 
+/// [`solve_group`] compiled for AVX2 when the CPU has it (wider vectors;
+/// no FMA, so the results are the same bits as the baseline build).
+#[allow(clippy::too_many_arguments)]
+fn solve_group_best<K: Kernel, B: Boundary>(
+    bnd: &B,
+    p: &Particles,
+    g: &Group,
+    tree: &NeighbourTree,
+    params: &DensityParams,
+    cand: &mut Candidates,
+    near: &mut PairScratch,
+) -> Result<GroupResult, DensityError> {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::use_avx2() {
+        // SAFETY: `use_avx2` is true only when the CPU supports AVX2.
+        return unsafe { solve_group_avx2::<K, B>(bnd, p, g, tree, params, cand, near) };
+    }
+    solve_group::<K, B>(bnd, p, g, tree, params, cand, near)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn solve_group_avx2<K: Kernel, B: Boundary>(
+    bnd: &B,
+    p: &Particles,
+    g: &Group,
+    tree: &NeighbourTree,
+    params: &DensityParams,
+    cand: &mut Candidates,
+    near: &mut PairScratch,
+) -> Result<GroupResult, DensityError> {
+    solve_group::<K, B>(bnd, p, g, tree, params, cand, near)
+}
+
+#[inline(always)]
 fn solve_group<K: Kernel, B: Boundary>(
     bnd: &B,
     p: &Particles,

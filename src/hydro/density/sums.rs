@@ -60,7 +60,7 @@ pub struct DensitySums {
 /// closer than `radius`, in candidate order, with their displacements when
 /// `with_dx`. The selection stores unconditionally and advances its cursor
 /// by the comparison: no branch to mispredict.
-#[inline]
+#[inline(always)]
 pub fn select_within<B: Boundary>(
     bnd: &B,
     xa: Vec3,
@@ -120,7 +120,7 @@ pub fn select_within<B: Boundary>(
 /// Keeps, in order, the near-list entries closer than `radius` (a radius
 /// inside the list's own): the list is then exactly the one
 /// [`select_within`] would cut at `radius`.
-#[inline]
+#[inline(always)]
 pub fn tighten(near: &mut PairScratch, radius: f64) {
     let r2max = radius * radius;
     let mut k = 0;
@@ -135,7 +135,7 @@ pub fn tighten(near: &mut PairScratch, radius: f64) {
 
 /// Phase 2: the ρ-sums at support `h` over a near list whose weights are
 /// masses (any list entry beyond `h` adds an exact zero).
-#[inline]
+#[inline(always)]
 pub fn density_sums<K: Kernel>(near: &PairScratch, h: f64) -> DensitySums {
     let k = near.len;
     let h2 = h * h;
