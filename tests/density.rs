@@ -259,3 +259,59 @@ fn results_do_not_depend_on_group_size() {
     assert_eq!(a.m0, c.m0);
     assert_eq!(a.neighbours, c.neighbours);
 }
+
+/// A Plummer sphere (G = M = a = 1) truncated at r = 10, seeded.
+fn plummer(n: usize, seed: u64) -> Vec<[f64; 3]> {
+    let mut rng = consph::problems::Rng::new(seed);
+    let mut pos = Vec::with_capacity(n);
+    while pos.len() < n {
+        let x: f64 = rng.uniform().max(1e-12);
+        let r = 1.0 / (x.powf(-2.0 / 3.0) - 1.0).sqrt();
+        if r > 10.0 {
+            continue;
+        }
+        let u = 2.0 * rng.uniform() - 1.0;
+        let phi = 2.0 * PI * rng.uniform();
+        let s = (1.0 - u * u).sqrt();
+        pos.push([r * s * phi.cos(), r * s * phi.sin(), r * u]);
+    }
+    pos
+}
+
+#[test]
+fn clustered_set_starts_from_cell_densities_not_the_box_mean() {
+    use consph::hydro::density::first_guess;
+    let pos = plummer(20000, 4);
+    let b = SimBox::bounding(&pos);
+    let n = 100.0;
+    let np = pos.len();
+    let mut p = Particles::new(
+        (1..=np as u64).collect(),
+        pos,
+        vec![[0.0; 3]; np],
+        vec![1.0 / np as f64; np],
+        vec![0.0; np],
+    );
+    let (keys, order) = sort_order(&p.pos, &p.id, &b);
+    p.permute(&order);
+    let groups = build_groups(&keys, &p.pos, 24);
+    let tree = NeighbourTree::build(&groups, &b);
+    let h_max = 2.0 * b.diagonal();
+    p.h = first_guess(&keys, &p.mass, &b, n, h_max);
+    let params = DensityParams {
+        n_target: n,
+        tolerance: 1e-6,
+        h_max,
+        h_guess: h_max,
+    };
+    let rep = solve_density::<WendlandC4, _>(&Open, &mut p, &groups, &tree, &params, &()).unwrap();
+    assert_converged::<WendlandC4>(&p, n, 1e-6);
+    let iterations = rep.total_iterations as f64 / np as f64;
+    let scanned = rep.candidates as f64 / np as f64;
+    // From the box mean the core's first iteration scans most of the set
+    // (8.3 iterations and 1.2e4 candidates per particle here; 4.5 and 3.4e3
+    // from cell densities).
+    assert!(iterations < 5.0, "{iterations} iterations per particle");
+    assert!(scanned < 50.0 * n, "{scanned} candidates per particle");
+    check_against_brute::<WendlandC4, _>(&Open, &p);
+}

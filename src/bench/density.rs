@@ -6,13 +6,12 @@
 
 use super::BenchArgs;
 use crate::domain::{build_groups, sort_order};
-use crate::hydro::density::{solve_density, DensityParams};
+use crate::hydro::density::{first_guess, solve_density, DensityParams};
 use crate::hydro::partition_of_unity::partition_of_unity;
 use crate::kernel::{Kernel, WendlandC4};
 use crate::neighbours::{Boundary, Candidates, NeighbourTree, Open, Periodic, SimBox};
 use crate::problems::{generate, Generator, IcParams};
 use rayon::prelude::*;
-use std::f64::consts::PI;
 use std::time::Instant;
 
 pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
@@ -60,18 +59,18 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
         "n", "solve s", "M0 s", "evals/s/c", "cand/s/c", "useful %", "iters", "scans", "query %"
     );
     for &n in &args.neighbours {
-        let h_guess = (3.0 * n / (4.0 * PI * parts.len() as f64)).cbrt();
+        let h_max = if args.open {
+            2.0 * sim_box.diagonal()
+        } else {
+            0.5 * (1.0 - 1e-12)
+        };
         let params = DensityParams {
             n_target: n,
             tolerance: 1e-6,
-            h_max: if args.open {
-                2.0 * sim_box.diagonal()
-            } else {
-                0.5 * (1.0 - 1e-12)
-            },
-            h_guess,
+            h_max,
+            h_guess: h_max,
         };
-        parts.h.iter_mut().for_each(|h| *h = 0.0);
+        parts.h = first_guess(&keys, &parts.mass, &sim_box, n, h_max);
         let bench = |parts: &mut crate::particles::Particles| -> Result<_, String> {
             if args.open {
                 one::<WendlandC4, _>(&Open, parts, &groups, &tree, &params)

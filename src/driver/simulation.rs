@@ -9,7 +9,7 @@ use super::{InitialState, RunOptions};
 use crate::comm::Comm;
 use crate::diagnostics::{conserved, pou_stats, Conserved, DiagnosticsCsv, PouStats, Timers};
 use crate::domain::{build_groups, sort_order, Group};
-use crate::hydro::density::{solve_density, DensityParams, DensityReport};
+use crate::hydro::density::{first_guess, solve_density, DensityParams, DensityReport};
 use crate::hydro::partition_of_unity::partition_of_unity;
 use crate::io::snapshot::{snapshot_path, write_snapshot, SnapshotMeta};
 use crate::kernel::Kernel;
@@ -17,7 +17,6 @@ use crate::neighbours::{Boundary, NeighbourTree, SimBox};
 use crate::particles::{check_coincident, Particles};
 use crate::scene::RunPlan;
 use indicatif::{ProgressBar, ProgressStyle};
-use std::f64::consts::PI;
 use std::io::IsTerminal;
 use std::marker::PhantomData;
 use std::ops::Range;
@@ -46,6 +45,8 @@ pub struct Simulation<'a, K: Kernel, B: Boundary> {
     bnd: B,
     sim_box: SimBox,
     parts: Particles,
+    /// Morton keys of the particles, in their (sorted) order.
+    keys: Vec<u64>,
     groups: Vec<Group>,
     /// This rank's share of `groups`.
     own_groups: Range<usize>,
@@ -70,6 +71,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             bnd,
             sim_box: init.sim_box,
             parts: init.parts,
+            keys: Vec::new(),
             groups: Vec::new(),
             own_groups: 0..0,
             timers: Timers::default(),
@@ -133,8 +135,9 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         let (keys, order) = sort_order(&self.parts.pos, &self.parts.id, &self.sim_box);
         self.parts.permute(&order);
         check_coincident(&self.parts.pos, &self.parts.id, &keys)?;
+        self.keys = keys;
         let size = self.plan.loaded.scene.sph.group_size;
-        self.groups = build_groups(&keys, &self.parts.pos, size);
+        self.groups = build_groups(&self.keys, &self.parts.pos, size);
         self.own_groups = share(&self.groups, self.comm.rank(), self.comm.size());
         Ok(())
     }
@@ -167,20 +170,23 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
 
     fn density(&mut self, tree: &NeighbourTree) -> Result<DensityReport, String> {
         let n = self.plan.n_neighbours;
-        let n_total = self.parts.len() as f64;
-        let volume = self.sim_box.volume();
-        // H of a uniform box: (4π/3) H³ (N / V) = n.
-        let h_guess = (3.0 * n * volume / (4.0 * PI * n_total)).cbrt();
         let h_max = if self.sim_box.periodic {
             0.5 * self.sim_box.min_edge() * (1.0 - 1e-12)
         } else {
             2.0 * self.sim_box.diagonal()
         };
+        // Particles without an H (from the IC file) start from their cell's.
+        let guess = first_guess(&self.keys, &self.parts.mass, &self.sim_box, n, h_max);
+        for (h, g) in self.parts.h.iter_mut().zip(guess) {
+            if *h <= 0.0 {
+                *h = g;
+            }
+        }
         let params = DensityParams {
             n_target: n,
             tolerance: self.plan.loaded.scene.sph.h_tolerance,
             h_max,
-            h_guess: h_guess.min(h_max),
+            h_guess: h_max,
         };
         let groups = &self.groups[self.own_groups.clone()];
         let bar = self.stage_bar("density: h solve");

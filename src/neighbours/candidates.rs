@@ -9,7 +9,7 @@
 //! members of a fixed set taken in a fixed total order gives the same bits
 //! wherever it is computed.
 
-use super::NeighbourTree;
+use super::{NeighbourTree, Segment};
 use crate::math::Vec3;
 
 /// Positions and one weight per candidate, in index order.
@@ -25,6 +25,8 @@ pub struct Candidates {
     pub w: Vec<f64>,
     /// Index of each candidate in the particle arrays.
     pub index: Vec<u32>,
+    /// Runs of candidates by source group, with their boxes.
+    pub segments: Vec<Segment>,
     /// The radius about `centre` that these candidates cover.
     pub radius: f64,
 }
@@ -51,7 +53,8 @@ impl Candidates {
         weight: &[f64],
     ) {
         self.index.clear();
-        tree.within(centre, radius, pos, &mut self.index);
+        self.segments.clear();
+        tree.within_segments(centre, radius, pos, &mut self.index, &mut self.segments);
         self.radius = radius;
         self.refill(pos, weight);
     }

@@ -13,4 +13,4 @@ mod tests;
 pub use boundary::{Boundary, Open, Periodic, SimBox};
 pub use candidates::Candidates;
 pub use params::{default_n, NeighbourParams, Scaling};
-pub use tree::NeighbourTree;
+pub use tree::{NeighbourTree, Segment};

@@ -55,18 +55,37 @@ impl NeighbourTree {
     /// periodic box, a radius of half the smallest edge or more would meet
     /// one particle through two images: then every particle is returned.
     pub fn within(&self, centre: Vec3, radius: f64, pos: &[Vec3], out: &mut Vec<u32>) {
+        self.within_segments(centre, radius, pos, out, &mut Vec::new());
+    }
+
+    /// [`within`](Self::within), also recording for each source group the
+    /// run of `out` it filled and that group's bounding box, so that loops
+    /// over the result can skip whole runs out of their reach.
+    pub fn within_segments(
+        &self,
+        centre: Vec3,
+        radius: f64,
+        pos: &[Vec3],
+        out: &mut Vec<u32>,
+        segments: &mut Vec<Segment>,
+    ) {
         match self.box_size {
             Some(size) => {
                 if radius >= 0.5 * size[0].min(size[1]).min(size[2]) {
-                    out.extend(0..self.n_particles as u32);
+                    for g in &self.groups {
+                        let start = out.len() as u32;
+                        out.extend(g.start as u32..g.end as u32);
+                        segments.push(Segment::of(g, start, out.len() as u32));
+                    }
                     return;
                 }
-                self.collect(&Periodic { size }, centre, radius, pos, out)
+                self.collect(&Periodic { size }, centre, radius, pos, out, segments)
             }
-            None => self.collect(&Open, centre, radius, pos, out),
+            None => self.collect(&Open, centre, radius, pos, out, segments),
         }
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn collect<B: Boundary>(
         &self,
         bnd: &B,
@@ -74,6 +93,7 @@ impl NeighbourTree {
         radius: f64,
         pos: &[Vec3],
         out: &mut Vec<u32>,
+        segments: &mut Vec<Segment>,
     ) {
         let reach = radius + self.max_extent;
         let query = self.tree.query(&centre);
@@ -86,7 +106,15 @@ impl NeighbourTree {
             // A reach past half the box meets groups through two images:
             // scan every group instead (the filter below is exact).
             Some(_) => {
-                return self.filter(bnd, centre, radius, 0..self.groups.len(), pos, out);
+                return self.filter(
+                    bnd,
+                    centre,
+                    radius,
+                    0..self.groups.len(),
+                    pos,
+                    out,
+                    segments,
+                );
             }
             None => query
                 .within::<SquaredEuclidean<f64>>(reach * reach)
@@ -95,19 +123,14 @@ impl NeighbourTree {
         };
         let mut hits: Vec<u32> = found.into_iter().map(|r| r.item).collect();
         hits.sort_unstable();
-        self.filter(
-            bnd,
-            centre,
-            radius,
-            hits.into_iter().map(|g| g as usize),
-            pos,
-            out,
-        )
+        let hits = hits.into_iter().map(|g| g as usize);
+        self.filter(bnd, centre, radius, hits, pos, out, segments)
     }
 
     /// Particles of the given groups (ascending) within `radius`. A group
     /// wholly inside the sphere is taken as it is; the others are filtered
     /// with a branch-free compress (store, then advance by the comparison).
+    #[allow(clippy::too_many_arguments)]
     fn filter<B: Boundary>(
         &self,
         bnd: &B,
@@ -116,6 +139,7 @@ impl NeighbourTree {
         groups: impl Iterator<Item = usize>,
         pos: &[Vec3],
         out: &mut Vec<u32>,
+        segments: &mut Vec<Segment>,
     ) {
         let r2 = radius * radius;
         for gi in groups {
@@ -132,8 +156,10 @@ impl NeighbourTree {
             if near2 > r2 {
                 continue;
             }
+            let start = out.len() as u32;
             if far2 < r2 * (1.0 - 1e-12) {
                 out.extend(g.start as u32..g.end as u32);
+                segments.push(Segment::of(g, start, out.len() as u32));
                 continue;
             }
             let base = out.len();
@@ -148,6 +174,46 @@ impl NeighbourTree {
                 k += (dx * dx + dy * dy + dz * dz <= r2) as usize;
             }
             out.truncate(base + k);
+            if k > 0 {
+                segments.push(Segment::of(g, start, out.len() as u32));
+            }
         }
+    }
+}
+
+/// A run of consecutive candidates that came from one source group, with
+/// that group's bounding box (which holds every candidate of the run).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Segment {
+    /// First candidate of the run.
+    pub start: u32,
+    /// One past the last.
+    pub end: u32,
+    /// Centre of the source group's box.
+    pub centre: Vec3,
+    /// Its half-widths.
+    pub half: Vec3,
+}
+
+impl Segment {
+    fn of(g: &Group, start: u32, end: u32) -> Segment {
+        Segment {
+            start,
+            end,
+            centre: g.centre,
+            half: g.half,
+        }
+    }
+
+    /// Squared distance from `x` to the nearest point of the box.
+    #[inline(always)]
+    pub fn near2<B: Boundary>(&self, bnd: &B, x: Vec3) -> f64 {
+        let mut s = 0.0;
+        for d in 0..3 {
+            let off = bnd.separation(self.centre[d] - x[d], d).abs();
+            let near = (off - self.half[d]).max(0.0);
+            s += near * near;
+        }
+        s
     }
 }

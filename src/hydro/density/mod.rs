@@ -5,8 +5,10 @@
 //! Hernquist 2002, eq. 6, written for the support radius H). See
 //! [`solve`] for the iteration and [`sums`] for the pair sums.
 
+mod guess;
 mod solve;
 mod sums;
 
+pub use guess::first_guess;
 pub use solve::{solve_density, DensityError, DensityParams, DensityReport};
 pub use sums::{density_sums, lane_sum, select_within, DensitySums, PairScratch, LANES};

@@ -292,7 +292,7 @@ fn solve_group<K: Kernel, B: Boundary>(
                 } else {
                     select_within(bnd, xa, near_radius, cand, near, false);
                 }
-                out.report.candidates += cand.len() as u64;
+                out.report.candidates += near.scanned as u64;
                 out.report.near_lists += 1;
             }
             let s = density_sums::<K>(near, m.h);

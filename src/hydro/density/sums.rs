@@ -42,6 +42,8 @@ pub struct PairScratch {
     index: Vec<u32>,
     /// Length of the near list.
     pub len: usize,
+    /// Candidates examined by the last [`select_within`].
+    pub scanned: usize,
 }
 
 /// The sums that fix ρ(H) and its derivative, in units of σ / H³:
@@ -72,48 +74,99 @@ pub fn select_within<B: Boundary>(
     let n = c.len();
     let (xs, ys, zs) = (&c.x[..n], &c.y[..n], &c.z[..n]);
     out.all.resize(n, 0.0);
-    let all = &mut out.all[..n];
-    for j in 0..n {
+    out.r2.resize(n + LANES, 0.0);
+    out.w.resize(n + LANES, 0.0);
+    out.index.resize(if with_dx { n + LANES } else { 0 }, 0);
+    let r2max = radius * radius;
+    let (k, scanned) = if radius < 0.3 * c.radius {
+        scan_near_runs(bnd, xa, r2max, c, out, with_dx)
+    } else {
+        (scan_run(bnd, xa, r2max, c, 0..n, out, with_dx, 0), n)
+    };
+    if with_dx {
+        // Fetch what the kept pairs need.
+        for d in out.dx.iter_mut() {
+            d.resize(k, 0.0);
+        }
+        let [dxs, dys, dzs] = &mut out.dx;
+        let (all, r2s, ws, cw) = (&out.all, &mut out.r2, &mut out.w, &c.w);
+        for (m, &j) in out.index[..k].iter().enumerate() {
+            let j = j as usize;
+            r2s[m] = all[j];
+            ws[m] = cw[j];
+            dxs[m] = bnd.separation(xs[j] - xa[0], 0);
+            dys[m] = bnd.separation(ys[j] - xa[1], 1);
+            dzs[m] = bnd.separation(zs[j] - xa[2], 2);
+        }
+    }
+    out.len = k;
+    out.scanned = scanned;
+    k
+}
+
+/// A small ball in a large candidate set (a sparse group beside a dense
+/// region): scans only the runs whose source box reaches within the radius
+/// (the margin keeps that test conservative), which gives the same list as
+/// scanning them all. Returns the list length and the candidates scanned.
+#[inline(never)]
+fn scan_near_runs<B: Boundary>(
+    bnd: &B,
+    xa: Vec3,
+    r2max: f64,
+    c: &Candidates,
+    out: &mut PairScratch,
+    with_dx: bool,
+) -> (usize, usize) {
+    let beyond = r2max * (1.0 + 1e-9);
+    let (mut k, mut scanned) = (0, 0);
+    for seg in &c.segments {
+        if seg.near2(bnd, xa) <= beyond {
+            let run = seg.start as usize..seg.end as usize;
+            scanned += run.len();
+            k = scan_run(bnd, xa, r2max, c, run, out, with_dx, k);
+        }
+    }
+    (k, scanned)
+}
+
+/// Scans candidates `run`: squared separations in one dense loop, then the
+/// selection of those below `r2max` appended at `k` (values, or indices
+/// when `with_dx`). Returns the new list length.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn scan_run<B: Boundary>(
+    bnd: &B,
+    xa: Vec3,
+    r2max: f64,
+    c: &Candidates,
+    run: std::ops::Range<usize>,
+    out: &mut PairScratch,
+    with_dx: bool,
+    mut k: usize,
+) -> usize {
+    let (xs, ys, zs) = (&c.x[run.clone()], &c.y[run.clone()], &c.z[run.clone()]);
+    let all = &mut out.all[run.clone()];
+    for j in 0..all.len() {
         let dx = bnd.separation(xs[j] - xa[0], 0);
         let dy = bnd.separation(ys[j] - xa[1], 1);
         let dz = bnd.separation(zs[j] - xa[2], 2);
         all[j] = dx * dx + dy * dy + dz * dz;
     }
-    let r2max = radius * radius;
-    out.r2.resize(n + LANES, 0.0);
-    out.w.resize(n + LANES, 0.0);
-    let (r2s, ws, cw) = (&mut out.r2[..], &mut out.w[..], &c.w[..n]);
-    if !with_dx {
-        let mut k = 0;
-        for j in 0..n {
+    if with_dx {
+        let index = &mut out.index[..];
+        for (j, &r2) in run.zip(all.iter()) {
+            index[k] = j as u32;
+            k += (r2 < r2max) as usize;
+        }
+    } else {
+        let (r2s, ws, cw) = (&mut out.r2[..], &mut out.w[..], &c.w[run]);
+        for j in 0..all.len() {
             let r2 = all[j];
             r2s[k] = r2;
             ws[k] = cw[j];
             k += (r2 < r2max) as usize;
         }
-        out.len = k;
-        return k;
     }
-    // Select indices only, then fetch what the kept pairs need.
-    out.index.resize(n + LANES, 0);
-    let mut k = 0;
-    for j in 0..n {
-        out.index[k] = j as u32;
-        k += (all[j] < r2max) as usize;
-    }
-    for d in out.dx.iter_mut() {
-        d.resize(k, 0.0);
-    }
-    let [dxs, dys, dzs] = &mut out.dx;
-    for (m, &j) in out.index[..k].iter().enumerate() {
-        let j = j as usize;
-        r2s[m] = all[j];
-        ws[m] = cw[j];
-        dxs[m] = bnd.separation(xs[j] - xa[0], 0);
-        dys[m] = bnd.separation(ys[j] - xa[1], 1);
-        dzs[m] = bnd.separation(zs[j] - xa[2], 2);
-    }
-    out.len = k;
     k
 }
 
@@ -238,5 +291,29 @@ mod tests {
             checked += 1;
         }
         assert!(checked > 5);
+    }
+
+    #[test]
+    fn skipping_far_runs_gives_the_full_scan_list() {
+        let (pos, w, tree, b) = setup();
+        let bnd = Periodic { size: b.size };
+        let xa = pos[77];
+        // A wide candidate set: a ball of 0.06 is small against it, so the
+        // scan skips runs; a snug one is scanned whole.
+        let (mut wide, mut snug) = (Candidates::default(), Candidates::default());
+        wide.gather(&tree, xa, 0.45, &pos, &w);
+        snug.gather(&tree, xa, 0.07, &pos, &w);
+        for with_dx in [false, true] {
+            let (mut a, mut s) = (PairScratch::default(), PairScratch::default());
+            select_within(&bnd, xa, 0.06, &wide, &mut a, with_dx);
+            select_within(&bnd, xa, 0.06, &snug, &mut s, with_dx);
+            assert!(a.scanned < wide.len() / 4, "runs were not skipped");
+            assert_eq!(a.len, s.len);
+            assert_eq!(a.r2[..a.len], s.r2[..s.len]);
+            assert_eq!(a.w[..a.len], s.w[..s.len]);
+            if with_dx {
+                assert_eq!(a.dx, s.dx);
+            }
+        }
     }
 }
