@@ -67,7 +67,8 @@ impl BoxSize {
 pub struct IcParams {
     /// "random", "lattice", "halton" or "file".
     pub generator: Generator,
-    /// Number of particles (generators; required).
+    /// Number of particles (generators: required; file ICs: if given, must
+    /// match the file).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub n_particles: Option<u64>,
     /// Seed of the random generator and the Halton rotation (default 1).
@@ -106,11 +107,6 @@ impl IcParams {
     /// Checks the values a generator needs.
     pub fn validate(&self) -> Result<(), String> {
         if self.generator == Generator::File {
-            if self.n_particles.is_some() {
-                return Err("initial_conditions.n_particles is read from the file with \
-                            generator = \"file\"; drop the key"
-                    .into());
-            }
             if self.file.is_none() {
                 return Err("initial_conditions.generator = \"file\" needs \
                             initial_conditions.file = \"PATH.hdf5\""

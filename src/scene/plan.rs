@@ -95,7 +95,20 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
         _ => None,
     };
     let n_particles = match &ic_file {
-        Some(f) => crate::io::ic::count_particles(f)?,
+        Some(f) => {
+            let in_file = crate::io::ic::count_particles(f)?;
+            match ic.n_particles {
+                Some(n) if n != in_file => {
+                    return Err(loc(format!(
+                        "initial_conditions.n_particles = {n}, but {} holds {in_file} \
+                         particles; drop the key or make it match \
+                         (--set initial_conditions.n_particles={in_file})",
+                        f.display()
+                    )))
+                }
+                _ => in_file,
+            }
+        }
         None => ic.n_particles.expect("validated"),
     };
     let kernel = s.sph.kernel;
