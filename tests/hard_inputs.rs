@@ -190,3 +190,24 @@ fn unreadable_ic_file_refused() {
     let e = refused(&d, &file_scene(&ic), &[]);
     assert!(e.contains("ic.hdf5") && e.contains("HDF5"), "{e}");
 }
+
+#[test]
+fn particle_number_that_contradicts_the_file_refused() {
+    let d = scratch("mismatch");
+    let ic = d.join("ic.hdf5");
+    write_ic(
+        &ic,
+        &random_positions(1000, 9),
+        &vec![1e-3; 1000],
+        Some(1.0),
+    );
+    let text = file_scene(&ic).replace(
+        "generator = \"file\"",
+        "generator = \"file\"\nn_particles = 999",
+    );
+    let e = refused(&d, &text, &[]);
+    assert!(
+        e.contains("999") && e.contains("1000") && e.contains("scene.toml:3:"),
+        "{e}"
+    );
+}
