@@ -1,8 +1,9 @@
 //! The density benchmark: the h solve (density by summation, every
 //! iteration) and the partition-of-unity pass at several n, reported as
-//! kernel evaluations inside the support per second per core, and the share
-//! of the time spent on the shared neighbour queries (query + sort by ID +
-//! packing).
+//! kernel evaluations inside the support per second per core; also the
+//! share of the M0 pass spent on the shared neighbour queries (query and
+//! packing), and what sorting each group's candidates by particle ID would
+//! add to the whole (the canonical index order used instead costs nothing).
 
 use super::BenchArgs;
 use crate::domain::{build_groups, sort_order};
@@ -55,8 +56,17 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
         args.group_size
     );
     println!(
-        "{:>6} {:>9} {:>8} {:>11} {:>11} {:>11} {:>8} {:>8} {:>9}",
-        "n", "solve s", "M0 s", "evals/s/c", "cand/s/c", "useful %", "iters", "scans", "query %"
+        "{:>6} {:>9} {:>8} {:>11} {:>11} {:>11} {:>8} {:>8} {:>9} {:>10}",
+        "n",
+        "solve s",
+        "M0 s",
+        "evals/s/c",
+        "cand/s/c",
+        "useful %",
+        "iters",
+        "scans",
+        "query %",
+        "ID-sort %"
     );
     for &n in &args.neighbours {
         let h_max = if args.open {
@@ -82,7 +92,7 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
         let r = bench(&mut parts)?;
         let cores = threads as f64;
         println!(
-            "{:>6} {:>9.3} {:>8.3} {:>11.3e} {:>11.3e} {:>10.1}% {:>8.2} {:>8.2} {:>8.1}%",
+            "{:>6} {:>9.3} {:>8.3} {:>11.3e} {:>11.3e} {:>10.1}% {:>8.2} {:>8.2} {:>8.1}% {:>9.1}%",
             n,
             r.solve_s,
             r.pou_s,
@@ -92,6 +102,7 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
             r.iterations,
             r.scans,
             100.0 * r.query_s / r.pou_s.max(1e-12),
+            100.0 * r.sort_s.max(0.0) / (r.solve_s + r.pou_s),
         );
     }
     Ok(())
@@ -101,6 +112,7 @@ struct Timing {
     solve_s: f64,
     pou_s: f64,
     query_s: f64,
+    sort_s: f64,
     evals: u64,
     evals_solve: u64,
     candidates: u64,
@@ -140,10 +152,30 @@ fn one<K: Kernel, B: Boundary>(
         .sum();
     let query_s = t.elapsed().as_secs_f64();
     assert!(total > 0);
+    // What an ID-ordered sum would add: sorting each group's candidates by
+    // particle ID (the index order used instead is canonical for free).
+    let t = Instant::now();
+    let sorted: usize = groups
+        .par_iter()
+        .map_init(
+            || (Candidates::default(), Vec::new()),
+            |(c, by_id): &mut (Candidates, Vec<(u64, u32)>), g| {
+                let h = parts.h[g.range()].iter().copied().fold(0.0, f64::max);
+                c.gather(tree, g.centre, g.extent + h, &parts.pos, &volume);
+                by_id.clear();
+                by_id.extend(c.index.iter().map(|&i| (parts.id[i as usize], i)));
+                by_id.sort_unstable();
+                by_id.len()
+            },
+        )
+        .sum();
+    let sort_s = t.elapsed().as_secs_f64() - query_s;
+    assert_eq!(sorted, total);
     Ok(Timing {
         solve_s,
         pou_s,
         query_s,
+        sort_s,
         evals: rep.pair_interactions + pou_pairs,
         evals_solve: rep.pair_interactions,
         candidates: rep.candidates,
