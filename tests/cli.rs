@@ -191,3 +191,57 @@ fn avx2_and_baseline_loops_give_the_same_bits() {
         );
     }
 }
+
+#[test]
+fn plummer_sphere_density_follows_the_model() {
+    let d = scratch("plummer");
+    let s = scene(
+        &d,
+        "[initial_conditions]\ngenerator = \"plummer\"\nn_particles = 20000\nseed = 2\n\n\
+         [sph.neighbours]\nn = 200\n",
+    );
+    let out = d.join("out");
+    let o = run(&[
+        "run",
+        s.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--threads",
+        "2",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let snap = out.join("snapshot_0000.hdf5");
+    let x = read_f64(&snap, "PartType0/Coordinates");
+    let rho = read_f64(&snap, "PartType0/Density");
+    let m = read_f64(&snap, "PartType0/Masses");
+    assert!((m.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    let f = hdf5::File::open(&snap).unwrap();
+    let periodic: i32 = f
+        .group("Header")
+        .unwrap()
+        .attr("Periodic")
+        .unwrap()
+        .read_scalar()
+        .unwrap();
+    assert_eq!(periodic, 0);
+    // ρ(r) = 3/(4π) (1 + r²)^{-5/2} / M(<10): the SPH estimate of a Poisson
+    // sample sits a few per cent high (its self-contribution); in the core
+    // the median per shell stays within 12 %. (Further out, where H reaches
+    // 0.4 r in a profile falling as r⁻⁴, smoothing adds 15 % and more.)
+    let m_max = consph::problems::plummer_mass_within(consph::problems::PLUMMER_R_MAX);
+    for (lo, hi) in [(0.0, 0.3), (0.3, 1.0)] {
+        let mut ratio: Vec<f64> = (0..rho.len())
+            .filter_map(|i| {
+                let r = (x[3 * i].powi(2) + x[3 * i + 1].powi(2) + x[3 * i + 2].powi(2)).sqrt();
+                let model = 3.0 / (4.0 * std::f64::consts::PI) * (1.0 + r * r).powf(-2.5) / m_max;
+                (r >= lo && r < hi).then_some(rho[i] / model)
+            })
+            .collect();
+        ratio.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        let median = ratio[ratio.len() / 2];
+        assert!(
+            (median - 1.0).abs() < 0.15,
+            "shell [{lo}, {hi}): median ρ/ρ_model {median}"
+        );
+    }
+}

@@ -13,6 +13,8 @@ pub enum Generator {
     Lattice,
     /// Halton low-discrepancy set, bases 2, 3, 5.
     Halton,
+    /// Plummer sphere, G = M = a = 1, in equilibrium, truncated at 10 a.
+    Plummer,
     /// An HDF5 file in the snapshot layout (`file`).
     File,
 }
@@ -65,7 +67,7 @@ impl BoxSize {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct IcParams {
-    /// "random", "lattice", "halton" or "file".
+    /// "random", "lattice", "halton", "plummer" or "file".
     pub generator: Generator,
     /// Number of particles (generators: required; file ICs: if given, must
     /// match the file).
@@ -78,8 +80,9 @@ pub struct IcParams {
     /// is its header's `BoxSize`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub box_size: Option<BoxSize>,
-    /// "periodic" or "open". Generators default to periodic; file ICs to the
-    /// boundary recorded in the file, else periodic.
+    /// "periodic" or "open". Box generators default to periodic, plummer
+    /// to open; file ICs to the boundary recorded in the file, else
+    /// periodic.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub boundary: Option<BoundaryKind>,
     /// The IC file (`generator = "file"`): relative paths are looked up in
@@ -87,7 +90,7 @@ pub struct IcParams {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub file: Option<String>,
     /// Mean density of a generated box (default 1): masses are
-    /// density × volume / N.
+    /// density × volume / N. (The Plummer sphere has unit mass.)
     #[serde(default = "default_density")]
     pub density: f64,
     /// Specific internal energy of generated particles (default 0).
@@ -104,6 +107,15 @@ fn default_density() -> f64 {
 }
 
 impl IcParams {
+    /// True when the run has periodic boundaries.
+    pub fn periodic(&self) -> bool {
+        match (self.boundary, self.generator) {
+            (Some(b), _) => b == BoundaryKind::Periodic,
+            (None, Generator::Plummer) => false,
+            (None, _) => true,
+        }
+    }
+
     /// Checks the values a generator needs.
     pub fn validate(&self) -> Result<(), String> {
         if self.generator == Generator::File {
@@ -116,6 +128,13 @@ impl IcParams {
         }
         if self.file.is_some() {
             return Err("initial_conditions.file is only read with generator = \"file\"".into());
+        }
+        if self.generator == Generator::Plummer && self.boundary == Some(BoundaryKind::Periodic) {
+            return Err(
+                "initial_conditions.boundary = \"periodic\": the Plummer sphere is \
+                        isolated; use boundary = \"open\" (the default for plummer)"
+                    .into(),
+            );
         }
         match self.n_particles {
             None => {
@@ -155,6 +174,7 @@ fn serde_plain(g: Generator) -> &'static str {
         Generator::Random => "random",
         Generator::Lattice => "lattice",
         Generator::Halton => "halton",
+        Generator::Plummer => "plummer",
         Generator::File => "file",
     }
 }

@@ -5,7 +5,7 @@
 use super::LoadedScene;
 use crate::io::{flatten_params, ParamValue};
 use crate::neighbours::SimBox;
-use crate::problems::{BoundaryKind, Generator};
+use crate::problems::Generator;
 use crate::units::Units;
 use std::f64::consts::PI;
 use std::fmt::Write as _;
@@ -157,13 +157,12 @@ fn check_n_fits(n: f64, n_total: u64, ic: &crate::problems::IcParams) -> Result<
              well below N (use more particles or fewer neighbours)"
         ));
     }
-    let periodic = ic.boundary.unwrap_or_default() == BoundaryKind::Periodic;
-    if periodic && ic.generator != Generator::File {
+    if ic.periodic() && ic.generator != Generator::File {
         let size = ic.box_size.unwrap_or_default().edges()?;
         let b = SimBox {
             lo: [0.0; 3],
             size,
-            periodic,
+            periodic: true,
         };
         let half = 0.5 * b.min_edge();
         let n_fit = 4.0 * PI / 3.0 * half.powi(3) / b.volume() * n_total as f64;
