@@ -42,7 +42,7 @@ impl Stage {
     pub fn describe(self) -> &'static str {
         match self {
             Stage::Domain => "Morton keys over the box, key order, compact particle groups",
-            Stage::Tree => "k-d tree (kiddo) over all particles, periodic images",
+            Stage::Tree => "k-d tree (kiddo) over the groups' centres, periodic images",
             Stage::Density => "per-particle h solve (Newton–bisection) and density by summation",
             Stage::PartitionOfUnity => "M0, its gradient G and first moment M1 per particle",
             Stage::Io => "HDF5 snapshot and diagnostics.csv row",
