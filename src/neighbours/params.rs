@@ -17,7 +17,7 @@ pub enum Scaling {
 }
 
 /// `[sph.neighbours]` of a scene.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NeighbourParams {
     /// Fixed n (mass-weighted neighbour number within the support H).
@@ -46,6 +46,20 @@ pub struct NeighbourParams {
 
 fn default_exponent() -> f64 {
     0.5
+}
+
+impl Default for NeighbourParams {
+    fn default() -> Self {
+        NeighbourParams {
+            n: None,
+            scaling: Scaling::Fixed,
+            n_ref: None,
+            n_particles_ref: None,
+            exponent: default_exponent(),
+            n_min: None,
+            n_max: None,
+        }
+    }
 }
 
 /// The default fixed n of a kernel: enough neighbours for a density error

@@ -125,9 +125,7 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
     resolved.scene.name = Some(name.clone());
     resolved.sph.neighbours.n = Some(n);
     let table = toml::Table::try_from(&resolved).map_err(|e| format!("internal: {e}"))?;
-    let mut params = flatten_params(&table);
-    params
-        .retain(|(k, _)| k != "sph.neighbours.scaling" || resolved.sph.neighbours.n_ref.is_some());
+    let params = flatten_params(&table);
     let pipeline = vec![
         Stage::Domain,
         Stage::Tree,
