@@ -1,5 +1,6 @@
-"""The same scene on 1 and 2 MPI ranks gives the same particles and pair sums
-(DESIGN.md section 3: within 10 x h_tolerance relative at most)."""
+"""The same scene on 1, 2 and 3 MPI ranks gives the same particles and pair
+sums, bit for bit (DESIGN.md section 3: sums in a canonical order), and the
+work is balanced."""
 
 from __future__ import annotations
 
@@ -23,21 +24,23 @@ def read(path):
         return by_id(g["ParticleIDs"][...], *(g[k][...] for k in FIELDS)), tol
 
 
-def test_two_ranks_match_one(make_case, scene, tmp_path):
+@pytest.mark.parametrize("ranks", [2, 3])
+def test_ranks_match_one(make_case, scene, tmp_path, ranks):
     mpirun = shutil.which("mpirun")
     if mpirun is None:
         pytest.fail("mpirun not found (scripts/setup installs mpich)", pytrace=False)
     one = make_case("periodic")
-    out = tmp_path / "two_ranks"
-    ct.run(scene, out, one.sets, threads=1, mpirun=f"{mpirun} -n 2", timeout=600)
+    out = tmp_path / f"ranks_{ranks}"
+    ct.run(scene, out, one.sets, threads=1, mpirun=f"{mpirun} -n {ranks}", timeout=600)
     (ids1, *a1), tol = read(one.snapshot)
     (ids2, *a2), _ = read(out / "snapshot_0000.hdf5")
     assert np.array_equal(ids1, ids2)
     for name, x1, x2 in zip(FIELDS, a1, a2):
-        if name in ("Coordinates", "Masses"):
-            assert np.array_equal(x1, x2), name
-        else:
-            assert np.allclose(x2, x1, rtol=10 * tol, atol=0), name
+        assert np.array_equal(x1, x2), name
     d1, d2 = ct.step_row(one.diagnostics, 0), ct.step_row(out, 0)
-    for col in ("n_particles", "m0_mean", "m0_std", "neighbours_mean", "pair_interactions"):
+    assert d2["pair_interactions"] == d1["pair_interactions"]
+    # Means are MPI reductions: their last bits may differ.
+    for col in ("n_particles", "m0_mean", "m0_std", "neighbours_mean"):
         assert d2[col] == pytest.approx(d1[col], rel=10 * tol), col
+    assert d1["imbalance"] == 1.0
+    assert 1.0 <= d2["imbalance"] < 1.1

@@ -113,12 +113,19 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
 
         let own = self.own_particles();
         let cons = conserved(self.comm, &self.parts, own);
-        let pair_interactions = self.comm.sum_u64(density.pair_interactions + pou_pairs);
+        let local_work = density.pair_interactions + pou_pairs;
+        let pair_interactions = self.comm.sum_u64(local_work);
+        // The most loaded rank's work over the mean.
+        let mean_work = pair_interactions as f64 / self.comm.size() as f64;
+        let work = Work {
+            pair_interactions,
+            imbalance: self.comm.max_u64(local_work) as f64 / mean_work.max(1.0),
+        };
         let t = Instant::now();
         // The wall time of the step so far; io is added after writing.
         let mut row_timers = self.timers.clone();
         row_timers.add("io", 0.0);
-        let r = self.output(&cons, &pou, pair_interactions, &row_timers, t_step);
+        let r = self.output(&cons, &pou, &work, &row_timers, t_step);
         self.comm.all_ok(r)?;
         self.timers.add("io", t.elapsed().as_secs_f64());
         Ok(RunSummary {
@@ -217,7 +224,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         &self,
         cons: &Conserved,
         pou: &PouStats,
-        pairs: u64,
+        work: &Work,
         timers: &Timers,
         t_step: Instant,
     ) -> Result<(), String> {
@@ -236,7 +243,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         };
         write_snapshot(&path, &self.parts, &meta)?;
         let mut csv = DiagnosticsCsv::create(&dir.join("diagnostics.csv"))?;
-        let mut row = diagnostics_row(0, self.time, 0.0, cons, pou, pairs);
+        let mut row = diagnostics_row(0, self.time, 0.0, cons, pou, work);
         for (stage, s) in timers.stages() {
             row.push((format!("wall_{stage}"), *s));
         }
@@ -249,16 +256,25 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
     }
 }
 
-/// The columns of DESIGN.md §5 before the timers.
+/// The work of a step.
+struct Work {
+    /// Kernel evaluations inside the support, all loops, all ranks.
+    pair_interactions: u64,
+    /// The most loaded rank's kernel evaluations over the mean.
+    imbalance: f64,
+}
+
+/// The columns of DESIGN.md §5 (and the decomposition issue's `imbalance`)
+/// before the timers.
 fn diagnostics_row(
     step: u64,
     time: f64,
     dt: f64,
     c: &Conserved,
     p: &PouStats,
-    pairs: u64,
+    w: &Work,
 ) -> Vec<(String, f64)> {
-    let cols: [(&str, f64); 27] = [
+    let cols: [(&str, f64); 28] = [
         ("step", step as f64),
         ("time", time),
         ("dt", dt),
@@ -285,7 +301,8 @@ fn diagnostics_row(
         ("neighbours_mean", c.neighbours_mean),
         ("neighbours_min", c.neighbours_min as f64),
         ("neighbours_max", c.neighbours_max as f64),
-        ("pair_interactions", pairs as f64),
+        ("pair_interactions", w.pair_interactions as f64),
+        ("imbalance", w.imbalance),
     ];
     cols.iter().map(|(k, v)| (k.to_string(), *v)).collect()
 }
