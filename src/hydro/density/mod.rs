@@ -3,7 +3,8 @@
 //! ρ_a = Σ_b m_b W(r_ab, H_a), self term included, with H_a fixed by the
 //! mass-weighted neighbour number (4π/3) H_a³ ρ_a = n m_a (Springel &
 //! Hernquist 2002, eq. 6, written for the support radius H). See
-//! [`solve`] for the iteration and [`sums`] for the pair sums.
+//! [`solve_density`] for the iteration and [`density_sums`] for the pair
+//! sums.
 
 mod guess;
 mod solve;
