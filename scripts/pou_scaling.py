@@ -113,12 +113,15 @@ def checks(rows, fit_min=256, fit_max=2048) -> list[tuple[str, bool, str]]:
 
 
 def plot(rows, path: Path, n_particles: int) -> None:
-    """log-log plot of sigma(M0) vs n with n^-1/2 and n^-1 references."""
+    """Two panels: sigma(M0) against n (log-log, with n^-1/2 and n^-1
+    references), and sigma(M0) against the wall time of the run: what the
+    accuracy costs."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+    fig, (ax, cost) = plt.subplots(1, 2, figsize=(11, 4.5))
     refs = {"random": (0.5, ":", "$n^{-1/2}$"), "halton": (1.0, "--", "$n^{-1}$")}
     for dist, marker in zip(DISTRIBUTIONS, "os"):
         sel = sorted((r for r in rows if r["distribution"] == dist), key=lambda r: r["n"])
@@ -126,14 +129,25 @@ def plot(rows, path: Path, n_particles: int) -> None:
             continue
         n = np.array([r["n"] for r in sel], float)
         s = np.array([r["sigma_m0"] for r in sel], float)
+        t = np.array([r["seconds"] for r in sel], float)
         ax.loglog(n, s, marker + "-", label=dist)
         power, style, label = refs[dist]  # reference slope, a little below the data
         ax.loglog(n, 0.7 * s[-1] * (n / n[-1]) ** -power, "k" + style, lw=0.8, label=label)
+        cost.loglog(t, s, marker + "-", label=dist)
+        for ni, ti, si in zip(n, t, s):
+            cost.annotate(f"{ni:g}", (ti, si), textcoords="offset points", xytext=(4, 4),
+                          fontsize=7)
     ax.set_xlabel("neighbour number n")
     ax.set_ylabel(r"$\sigma(M_0)$")
     ax.set_title(f"Partition of unity, N = {n_particles}")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
+    cost.set_xlabel("wall time of the run [s] (labels: n)")
+    cost.set_ylabel(r"$\sigma(M_0)$")
+    cost.set_title("What the accuracy costs")
+    cost.grid(True, which="both", alpha=0.3)
+    cost.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    cost.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
