@@ -122,10 +122,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             imbalance: self.comm.max_u64(local_work) as f64 / mean_work.max(1.0),
         };
         let t = Instant::now();
-        // The wall time of the step so far; io is added after writing.
-        let mut row_timers = self.timers.clone();
-        row_timers.add("io", 0.0);
-        let r = self.output(&cons, &pou, &work, &row_timers, t_step);
+        let r = self.output(&cons, &pou, &work, t_step);
         self.comm.all_ok(r)?;
         self.timers.add("io", t.elapsed().as_secs_f64());
         Ok(RunSummary {
@@ -225,7 +222,6 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         cons: &Conserved,
         pou: &PouStats,
         work: &Work,
-        timers: &Timers,
         t_step: Instant,
     ) -> Result<(), String> {
         if !self.comm.is_root() {
@@ -241,7 +237,11 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             units: &self.plan.units,
             params: &self.plan.params,
         };
+        let t_io = Instant::now();
         write_snapshot(&path, &self.parts, &meta)?;
+        // The row's io time is the snapshot's (the row cannot time itself).
+        let mut timers = self.timers.clone();
+        timers.add("io", t_io.elapsed().as_secs_f64());
         let mut csv = DiagnosticsCsv::create(&dir.join("diagnostics.csv"))?;
         let mut row = diagnostics_row(0, self.time, 0.0, cons, pou, work);
         for (stage, s) in timers.stages() {
