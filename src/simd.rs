@@ -21,3 +21,22 @@ pub fn use_avx2() -> bool {
         has && !forced_baseline
     })
 }
+
+/// Runs `f` compiled for AVX2 when [`use_avx2`] says so, else as it is.
+/// `f` and what it calls inline into the AVX2 instance (the pair loops are
+/// `#[inline(always)]`), so one call site serves both builds.
+#[inline(always)]
+pub fn best<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    if use_avx2() {
+        // SAFETY: `use_avx2` is true only when the CPU supports AVX2.
+        return unsafe { with_avx2(f) };
+    }
+    f()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn with_avx2<R>(f: impl FnOnce() -> R) -> R {
+    f()
+}

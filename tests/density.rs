@@ -44,8 +44,10 @@ fn solve<K: Kernel, B: Boundary>(
         } else {
             2.0 * sim_box.diagonal()
         },
-        h_guess: (3.0 * n * sim_box.volume() / (4.0 * PI * np as f64)).cbrt(),
     };
+    // The H of a uniform box, (4π/3) H³ N/V = n, as the start.
+    let h0 = (3.0 * n * sim_box.volume() / (4.0 * PI * np as f64)).cbrt();
+    p.h.iter_mut().for_each(|h| *h = h0);
     let report = solve_density::<K, B>(bnd, &mut p, &groups, &tree, &params, &()).unwrap();
     (p, report, groups)
 }
@@ -246,8 +248,8 @@ fn results_do_not_depend_on_group_size() {
             n_target: 128.0,
             tolerance: 1e-6,
             h_max: 0.4999,
-            h_guess: 0.19,
         };
+        p.h.iter_mut().for_each(|h| *h = 0.19);
         solve_density::<WendlandC4, _>(&bnd, &mut p, &groups, &tree, &params, &()).unwrap();
         partition_of_unity::<WendlandC4, _>(&bnd, &mut p, &groups, &tree, &());
         p
@@ -302,7 +304,6 @@ fn clustered_set_starts_from_cell_densities_not_the_box_mean() {
         n_target: n,
         tolerance: 1e-6,
         h_max,
-        h_guess: h_max,
     };
     let rep = solve_density::<WendlandC4, _>(&Open, &mut p, &groups, &tree, &params, &()).unwrap();
     assert_converged::<WendlandC4>(&p, n, 1e-6);

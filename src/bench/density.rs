@@ -78,7 +78,6 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
             n_target: n,
             tolerance: 1e-6,
             h_max,
-            h_guess: h_max,
         };
         parts.h = first_guess(&keys, &parts.mass, &sim_box, n, h_max);
         let bench = |parts: &mut crate::particles::Particles| -> Result<_, String> {

@@ -190,7 +190,6 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             n_target: n,
             tolerance: self.plan.loaded.scene.sph.h_tolerance,
             h_max,
-            h_guess: h_max,
         };
         let groups = &self.groups[self.own_groups.clone()];
         let bar = self.stage_bar("density: h solve");

@@ -110,39 +110,6 @@ fn group_moments<K: Kernel, B: Boundary>(
         .collect()
 }
 
-/// [`group_moments`] compiled for AVX2 when the CPU has it (same bits: no
-/// FMA).
-fn group_moments_best<K: Kernel, B: Boundary>(
-    bnd: &B,
-    p: &Particles,
-    volume: &[f64],
-    g: &Group,
-    tree: &NeighbourTree,
-    cand: &mut Candidates,
-    scratch: &mut PairScratch,
-) -> Vec<Moments> {
-    #[cfg(target_arch = "x86_64")]
-    if crate::simd::use_avx2() {
-        // SAFETY: `use_avx2` is true only when the CPU supports AVX2.
-        return unsafe { group_moments_avx2::<K, B>(bnd, p, volume, g, tree, cand, scratch) };
-    }
-    group_moments::<K, B>(bnd, p, volume, g, tree, cand, scratch)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn group_moments_avx2<K: Kernel, B: Boundary>(
-    bnd: &B,
-    p: &Particles,
-    volume: &[f64],
-    g: &Group,
-    tree: &NeighbourTree,
-    cand: &mut Candidates,
-    scratch: &mut PairScratch,
-) -> Vec<Moments> {
-    group_moments::<K, B>(bnd, p, volume, g, tree, cand, scratch)
-}
-
 /// The moments of the members of `groups` (in group order), with M0 also
 /// stored in `parts.m0`; needs final H and ρ of all particles. Returns the
 /// kernel evaluations done too.
@@ -160,7 +127,11 @@ pub fn partition_of_unity<K: Kernel, B: Boundary>(
         .map_init(
             || (Candidates::default(), PairScratch::default()),
             |(cand, scratch), g| {
-                let m = group_moments_best::<K, B>(bnd, p, &volume, g, tree, cand, scratch);
+                // Compiled for AVX2 when the CPU has it (no FMA: same bits).
+                let m = crate::simd::best(
+                    #[inline(always)]
+                    || group_moments::<K, B>(bnd, p, &volume, g, tree, cand, scratch),
+                );
                 progress.advance(g.range().len() as u64);
                 m
             },

@@ -53,8 +53,6 @@ pub struct DensityParams {
     /// minimum image must be unique), or twice the open box's diagonal (all
     /// particles are then inside every kernel).
     pub h_max: f64,
-    /// First guess for particles that have no H yet.
-    pub h_guess: f64,
 }
 
 /// What the solve did.
@@ -157,7 +155,9 @@ struct GroupResult {
 }
 
 /// Solves H, ρ, Ω and the neighbour count of every particle, in parallel
-/// over groups. Particles with `h > 0` start from it. `progress` advances
+/// over groups. Each particle starts from its `h` (the previous step's, the
+/// IC file's, or [`first_guess`](super::first_guess)); one without starts
+/// from `h_max`. `progress` advances
 /// by the particles of each finished group.
 pub fn solve_density<K: Kernel, B: Boundary>(
     bnd: &B,
@@ -173,7 +173,11 @@ pub fn solve_density<K: Kernel, B: Boundary>(
         .map_init(
             || (Candidates::default(), PairScratch::default()),
             |(cand, near), g| {
-                let r = solve_group_best::<K, B>(bnd, p, g, tree, params, cand, near);
+                // Compiled for AVX2 when the CPU has it (no FMA: same bits).
+                let r = crate::simd::best(
+                    #[inline(always)]
+                    || solve_group::<K, B>(bnd, p, g, tree, params, cand, near),
+                );
                 progress.advance(g.range().len() as u64);
                 r
             },
@@ -188,41 +192,6 @@ pub fn solve_density<K: Kernel, B: Boundary>(
         report = report.merge(r.report);
     }
     Ok(report)
-}
-
-/// [`solve_group`] compiled for AVX2 when the CPU has it (wider vectors;
-/// no FMA, so the results are the same bits as the baseline build).
-#[allow(clippy::too_many_arguments)]
-fn solve_group_best<K: Kernel, B: Boundary>(
-    bnd: &B,
-    p: &Particles,
-    g: &Group,
-    tree: &NeighbourTree,
-    params: &DensityParams,
-    cand: &mut Candidates,
-    near: &mut PairScratch,
-) -> Result<GroupResult, DensityError> {
-    #[cfg(target_arch = "x86_64")]
-    if crate::simd::use_avx2() {
-        // SAFETY: `use_avx2` is true only when the CPU supports AVX2.
-        return unsafe { solve_group_avx2::<K, B>(bnd, p, g, tree, params, cand, near) };
-    }
-    solve_group::<K, B>(bnd, p, g, tree, params, cand, near)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn solve_group_avx2<K: Kernel, B: Boundary>(
-    bnd: &B,
-    p: &Particles,
-    g: &Group,
-    tree: &NeighbourTree,
-    params: &DensityParams,
-    cand: &mut Candidates,
-    near: &mut PairScratch,
-) -> Result<GroupResult, DensityError> {
-    solve_group::<K, B>(bnd, p, g, tree, params, cand, near)
 }
 
 #[inline(always)]
@@ -244,7 +213,8 @@ fn solve_group<K: Kernel, B: Boundary>(
         report: DensityReport::default(),
     };
     let start_h = |i: usize| {
-        let h0 = if p.h[i] > 0.0 { p.h[i] } else { params.h_guess };
+        // No start given: from above, where a bracket is found at once.
+        let h0 = if p.h[i] > 0.0 { p.h[i] } else { params.h_max };
         h0.min(params.h_max)
     };
     let h_first = g.range().map(start_h).fold(0.0, f64::max);
