@@ -12,6 +12,7 @@ pub mod diagnostics;
 pub mod domain;
 pub mod driver;
 pub mod hydro;
+pub mod integrate;
 pub mod io;
 pub mod kernel;
 pub mod math;

@@ -299,7 +299,7 @@ fn clustered_set_starts_from_cell_densities_not_the_box_mean() {
     let groups = build_groups(&keys, &p.pos, 24);
     let tree = NeighbourTree::build(&groups, &b);
     let h_max = 2.0 * b.diagonal();
-    p.h = first_guess(&keys, &p.mass, &b, n, h_max);
+    p.h = first_guess(&keys, &b, n, h_max);
     let params = DensityParams {
         n_target: n,
         tolerance: 1e-6,

@@ -79,7 +79,7 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
             tolerance: 1e-6,
             h_max,
         };
-        parts.h = first_guess(&keys, &parts.mass, &sim_box, n, h_max);
+        parts.h = first_guess(&keys, &sim_box, n, h_max);
         let bench = |parts: &mut crate::particles::Particles| -> Result<_, String> {
             if args.open {
                 one::<WendlandC4, _>(&Open, parts, &groups, &tree, &params)

@@ -9,9 +9,14 @@ use mpi::collective::SystemOperation;
 use mpi::topology::{Communicator, SimpleCommunicator};
 use mpi::traits::*;
 
+mod exchange;
+
 /// The MPI world of this run.
 pub struct Comm {
     world: SimpleCommunicator,
+    /// Bytes this rank has sent point to point (all-to-all exchanges), for
+    /// the per-step traffic figure.
+    bytes_sent: std::cell::Cell<u64>,
     // Dropped last: finalises MPI.
     _universe: mpi::environment::Universe,
 }
@@ -24,6 +29,7 @@ impl Comm {
         let world = universe.world();
         Comm {
             world,
+            bytes_sent: std::cell::Cell::new(0),
             _universe: universe,
         }
     }
@@ -60,6 +66,15 @@ impl Comm {
     /// Global sum.
     pub fn sum_f64(&self, x: f64) -> f64 {
         self.sum_f64s(&[x])[0]
+    }
+
+    /// Element-wise global sums of integers (exact, so independent of the
+    /// reduction order).
+    pub fn sum_u64s(&self, local: &[u64]) -> Vec<u64> {
+        let mut out = vec![0u64; local.len()];
+        self.world
+            .all_reduce_into(local, &mut out[..], SystemOperation::sum());
+        out
     }
 
     /// Global sum of integers.

@@ -26,6 +26,14 @@ impl Timers {
         }
     }
 
+    /// Seconds of one stage so far (0 for a stage not run).
+    pub fn get(&self, stage: &str) -> f64 {
+        self.stages
+            .iter()
+            .find(|(s, _)| *s == stage)
+            .map_or(0.0, |e| e.1)
+    }
+
     /// (stage, seconds) pairs.
     pub fn stages(&self) -> &[(&'static str, f64)] {
         &self.stages

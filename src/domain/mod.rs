@@ -1,13 +1,25 @@
-//! Space-filling-curve order and compact particle groups.
+//! The decomposition: space-filling-curve order, the split of the key range
+//! over ranks, migration, halos, and the compact particle groups.
 //!
 //! Particles are kept sorted by their Morton key over the global box (ties
-//! broken by ID, so the order is canonical). Consecutive particles then lie
-//! close in space, and the leaves of the implied octree are the compact
-//! groups that share one neighbour query. The decomposition issue adds the
-//! split of the key range over ranks here.
+//! broken by ID, so the order is canonical). Each rank owns one contiguous
+//! key range ([`KeySplit`]), cut so that the measured work is balanced
+//! ([`balanced_split`]); particles whose key leaves the range move
+//! ([`migrate`]); remote particles within reach are copied in as ghosts
+//! ([`Halo`]). Consecutive particles lie close in space, and the leaves of
+//! the implied octree are the compact groups that share one neighbour
+//! query.
 
 mod groups;
+mod halo;
 mod keys;
+mod migrate;
+mod params;
+mod split;
 
 pub use groups::{build_groups, Group};
+pub use halo::Halo;
 pub use keys::{morton_key, sort_order, KEY_BITS};
+pub use migrate::{migrate, Migration};
+pub use params::DomainParams;
+pub use split::{balanced_split, KeySplit};

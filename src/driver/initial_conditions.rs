@@ -2,27 +2,25 @@
 
 use super::initial_particles;
 use crate::comm::Comm;
-use crate::io::snapshot::{write_snapshot, SnapshotMeta};
+use crate::io::snapshot::{write_snapshot_ranks, SnapshotMeta};
 use crate::scene::RunPlan;
 use std::path::Path;
 
-/// Writes the plan's initial particles to `out` (atomically, by rank 0).
+/// Writes the plan's initial particles to `out` (atomically; each rank
+/// writes its slab, rows in the generator's or the input file's order).
 pub fn write_initial_conditions(plan: &RunPlan, comm: &Comm, out: &Path) -> Result<(), String> {
     let init = initial_particles(plan, comm)?;
-    let r = if comm.is_root() {
-        if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir)
-                .map_err(|e| format!("cannot create folder {}: {e}", dir.display()))?;
-        }
-        let meta = SnapshotMeta {
-            time: 0.0,
-            sim_box: &init.sim_box,
-            units: &plan.units,
-            params: &plan.params,
-        };
-        write_snapshot(out, &init.parts, &meta)
-    } else {
-        Ok(())
+    let r = match out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        Some(dir) if comm.is_root() => std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create folder {}: {e}", dir.display())),
+        _ => Ok(()),
     };
-    comm.all_ok(r)
+    comm.all_ok(r)?;
+    let meta = SnapshotMeta {
+        time: 0.0,
+        sim_box: &init.sim_box,
+        units: &plan.units,
+        params: &plan.params,
+    };
+    write_snapshot_ranks(comm, out, &init.parts, &meta)
 }

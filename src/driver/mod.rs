@@ -5,12 +5,14 @@
 
 mod dispatch;
 mod initial_conditions;
+mod output;
 mod setup;
 mod simulation;
 
 pub use dispatch::run;
 pub use initial_conditions::write_initial_conditions;
-pub use setup::{initial_particles, InitialState};
+pub use output::Work;
+pub use setup::{global_bounding, initial_particles, InitialState};
 pub use simulation::{RunSummary, Simulation};
 
 use std::path::PathBuf;

@@ -1,37 +1,54 @@
 //! Initial particles: generated or read, validated, wrapped into a
-//! periodic box. Every rank builds the same set (the decomposition issue
-//! distributes it).
+//! periodic box. Each rank takes one slab of the rows (an IC file is read
+//! slab by slab; a generator's set is generated and cut); the domain stage
+//! then sends every particle to the rank that owns its key.
 
 use crate::comm::Comm;
-use crate::io::ic::read_ic;
+use crate::io::ic::read_ic_slab;
 use crate::math::wrap_into_box;
-use crate::neighbours::SimBox;
+use crate::neighbours::{extremes, SimBox};
 use crate::particles::{check_fields, Particles};
 use crate::problems::{generate, BoundaryKind, Generator};
 use crate::scene::RunPlan;
 
-/// Particles and their box.
+/// This rank's particles and the global box.
 pub struct InitialState {
-    /// The particles.
+    /// This rank's slab of the particles.
     pub parts: Particles,
-    /// The box.
+    /// The box (for open boundaries, the bounding box of all particles).
     pub sim_box: SimBox,
 }
 
-/// Builds the initial particles of a plan, on every rank; a failure on any
-/// rank stops all of them with one message.
+/// Builds this rank's slab of the plan's initial particles; a failure on
+/// any rank stops all of them with one message.
 pub fn initial_particles(plan: &RunPlan, comm: &Comm) -> Result<InitialState, String> {
-    let local = build(plan);
-    let status = comm.all_ok(local.as_ref().map(|_| ()).map_err(|e| e.clone()));
-    status?;
-    local
+    let local = build(plan, comm.rank(), comm.size());
+    comm.all_ok(local.as_ref().map(|_| ()).map_err(|e| e.clone()))?;
+    let mut init = local?;
+    if !init.sim_box.periodic {
+        init.sim_box = global_bounding(comm, &init.parts);
+    }
+    Ok(init)
 }
 
-fn build(plan: &RunPlan) -> Result<InitialState, String> {
+/// The open box around every rank's particles.
+pub fn global_bounding(comm: &Comm, parts: &Particles) -> SimBox {
+    let (lo, hi) = extremes(&parts.pos);
+    let lo = lo.map(|x| comm.min_f64(x));
+    let hi = hi.map(|x| comm.max_f64(x));
+    SimBox::around(lo, hi)
+}
+
+/// Rows N·rank/ranks up to N·(rank+1)/ranks of `n` rows.
+fn slab(n: usize, rank: usize, ranks: usize) -> Vec<usize> {
+    (n * rank / ranks..n * (rank + 1) / ranks).collect()
+}
+
+fn build(plan: &RunPlan, rank: usize, ranks: usize) -> Result<InitialState, String> {
     let ic = &plan.loaded.scene.initial_conditions;
     let (mut parts, sim_box) = if ic.generator == Generator::File {
         let path = plan.ic_file.as_ref().expect("resolved IC file");
-        let f = read_ic(path)?;
+        let f = read_ic_slab(path, rank, ranks)?;
         check_fields(&f.parts).map_err(|e| format!("{}: {e}", path.display()))?;
         let periodic = match ic.boundary {
             Some(b) => b == BoundaryKind::Periodic,
@@ -61,7 +78,7 @@ fn build(plan: &RunPlan) -> Result<InitialState, String> {
     } else {
         let (p, b) = generate(ic, plan.n_particles)?;
         check_fields(&p)?;
-        (p, b)
+        (p.select(&slab(p.len(), rank, ranks)), b)
     };
     if sim_box.periodic {
         for x in parts.pos.iter_mut() {

@@ -1,26 +1,42 @@
 //! `Simulation`: the stages of a step, each with its timer.
 //!
-//! Until the decomposition lands, every rank holds all particles and the
-//! groups are split over ranks in key order (replicated data): each rank
-//! solves its share, the results are gathered, and every per-particle value
-//! is the same, bit for bit, on any number of ranks and threads.
+//! A step reads: drift → domain (keys, rebalance when the last step's work
+//! was out of balance, migration, key order, groups) → halo and h solve
+//! (widened and repeated where H outgrew the halo) → ghost refresh of ρ →
+//! partition of unity → diagnostics → output. Each rank holds its own
+//! particles and, around them, ghosts in global key order (see
+//! [`Halo`]), so every per-particle value is the same, bit for bit, on any
+//! number of ranks and threads.
 
-use super::{InitialState, RunOptions};
+use super::output::{diagnostics_row, Work};
+use super::{global_bounding, InitialState, RunOptions};
 use crate::comm::Comm;
 use crate::diagnostics::{conserved, pou_stats, Conserved, DiagnosticsCsv, PouStats, Timers};
-use crate::domain::{build_groups, sort_order, Group};
-use crate::hydro::density::{first_guess, solve_density, DensityParams, DensityReport};
+use crate::domain::{
+    balanced_split, build_groups, migrate, morton_key, sort_order, Group, Halo, KeySplit,
+};
+use crate::hydro::density::{
+    first_guess_distributed, solve_density_within, DensityParams, DensityReport,
+};
 use crate::hydro::partition_of_unity::partition_of_unity;
-use crate::io::snapshot::{snapshot_path, write_snapshot, SnapshotMeta};
+use crate::io::snapshot::{snapshot_path, write_snapshot_ranks, SnapshotMeta};
 use crate::kernel::Kernel;
+use crate::math::wrap_into_box;
 use crate::neighbours::{Boundary, NeighbourTree, SimBox};
 use crate::particles::{check_coincident, Particles};
 use crate::scene::RunPlan;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::marker::PhantomData;
-use std::ops::Range;
 use std::time::Instant;
+
+/// A group's halo reaches this factor times its largest starting H beyond
+/// its extent: room for the solve's near lists (1.1 H) and for H to grow
+/// by a quarter before the halo must be widened.
+const HALO_REACH: f64 = 1.4;
+/// A group that outgrew its halo asks for this factor beyond what it
+/// needed.
+const HALO_WIDEN: f64 = 1.25;
 
 /// What a finished run reports.
 #[derive(Debug, Clone, Default)]
@@ -29,11 +45,15 @@ pub struct RunSummary {
     pub conserved: Conserved,
     /// Partition-of-unity statistics of the last step.
     pub pou: PouStats,
-    /// The density stage's work.
+    /// The density stage's work in the last step (this rank).
     pub density: DensityReport,
     /// Kernel evaluations of the last step, all loops, all ranks.
     pub pair_interactions: u64,
-    /// Wall seconds per stage.
+    /// The last step's decomposition figures.
+    pub work: Work,
+    /// Steps taken after the initial state.
+    pub steps: u64,
+    /// Wall seconds per stage, over the whole run.
     pub timers: Timers,
 }
 
@@ -44,19 +64,34 @@ pub struct Simulation<'a, K: Kernel, B: Boundary> {
     opts: &'a RunOptions,
     bnd: B,
     sim_box: SimBox,
+    /// This rank's particles and, around them, its ghosts.
     parts: Particles,
-    /// Morton keys of the particles, in their (sorted) order.
-    keys: Vec<u64>,
+    /// Where this rank's particles and each rank's ghosts sit in `parts`.
+    halo: Halo,
+    /// The key ranges of the ranks.
+    split: KeySplit,
+    /// Groups of this rank's particles (indices into `parts`).
     groups: Vec<Group>,
-    /// This rank's share of `groups`.
-    own_groups: Range<usize>,
+    /// The most loaded rank's work over the mean, last step.
+    imbalance: f64,
+    /// Per-step timers, and their sum over the run.
     timers: Timers,
+    total: Timers,
     time: f64,
+    step: u64,
     _kernel: PhantomData<K>,
 }
 
+/// The decomposition's figures of one step, on this rank.
+#[derive(Debug, Clone, Copy, Default)]
+struct Traffic {
+    migrated: u64,
+    halo_rounds: u64,
+    bytes_before: u64,
+}
+
 impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
-    /// A simulation of the plan's initial state.
+    /// A simulation of this rank's slab of the initial state.
     pub fn new(
         plan: &'a RunPlan,
         comm: &'a Comm,
@@ -64,6 +99,11 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         init: InitialState,
         bnd: B,
     ) -> Self {
+        let mut timers = Timers::default();
+        for s in &plan.pipeline {
+            timers.add(s.name(), 0.0);
+        }
+        let n = init.parts.len();
         Simulation {
             plan,
             comm,
@@ -71,86 +111,189 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             bnd,
             sim_box: init.sim_box,
             parts: init.parts,
-            keys: Vec::new(),
+            halo: Halo::none(comm.size(), n),
+            split: KeySplit::whole(comm.size()),
             groups: Vec::new(),
-            own_groups: 0..0,
-            timers: Timers::default(),
+            imbalance: f64::INFINITY,
+            total: timers.clone(),
+            timers,
             time: 0.0,
+            step: 0,
             _kernel: PhantomData,
         }
     }
 
-    /// The particles of this rank (after `run`: all of them, with results).
-    pub fn particles(&self) -> &Particles {
-        &self.parts
+    /// This rank's particles (after `run`: with their results), in global
+    /// key order.
+    pub fn particles(&self) -> Particles {
+        self.halo.locals(&self.parts)
     }
 
-    /// Runs the density-only pipeline: domain → tree → density → M0 →
-    /// output.
+    /// Runs the initial state and then every step to `time.end`.
     pub fn run(mut self) -> Result<RunSummary, String> {
+        let time = &self.plan.loaded.scene.time;
+        let out_dir = &self.opts.out_dir;
+        if self.comm.is_root() {
+            std::fs::create_dir_all(out_dir)
+                .map_err(|e| format!("cannot create output folder {}: {e}", out_dir.display()))
+        } else {
+            Ok(())
+        }
+        .map_or_else(|e| self.comm.all_ok(Err(e)), |()| self.comm.all_ok(Ok(())))?;
+        let mut csv = if self.comm.is_root() {
+            Some(DiagnosticsCsv::create(&out_dir.join("diagnostics.csv")))
+        } else {
+            None
+        }
+        .transpose();
+        let csv_status = csv.as_ref().map(|_| ()).map_err(|e| e.clone());
+        self.comm.all_ok(csv_status)?;
+        let mut csv = csv.as_mut().ok().and_then(|c| c.as_mut());
+        let mut summary = self.state(&mut csv, 0.0)?;
+        let mut snapshot = 1;
+        loop {
+            let dt = time.next_dt(self.time);
+            if dt <= 0.0 {
+                break;
+            }
+            let t = Instant::now();
+            self.drift(dt);
+            self.timers.add("drift", t.elapsed().as_secs_f64());
+            self.step += 1;
+            summary = self.state(&mut csv, dt)?;
+            let last = time.next_dt(self.time) <= 0.0;
+            if last {
+                let t = Instant::now();
+                self.snapshot(snapshot)?;
+                snapshot += 1;
+                self.timers.add("io", t.elapsed().as_secs_f64());
+            }
+        }
+        summary.steps = self.step;
+        for (s, v) in self.timers.stages() {
+            self.total.add(s, *v);
+        }
+        summary.timers = self.total;
+        Ok(summary)
+    }
+
+    /// Domain, halo and density, partition of unity, and the diagnostics of
+    /// the current positions (plus the first snapshot at step 0).
+    fn state(
+        &mut self,
+        csv: &mut Option<&mut DiagnosticsCsv>,
+        dt: f64,
+    ) -> Result<RunSummary, String> {
+        for (s, v) in self.timers.stages() {
+            self.total.add(s, *v);
+        }
+        self.timers.reset();
         let t_step = Instant::now();
+        let mut traffic = Traffic {
+            bytes_before: self.comm.bytes_sent(),
+            ..Traffic::default()
+        };
         let t = Instant::now();
-        let r = self.domain();
+        let r = self.domain(&mut traffic);
         self.comm.all_ok(r)?;
         self.timers.add("domain", t.elapsed().as_secs_f64());
 
         let t = Instant::now();
-        let tree = NeighbourTree::build(&self.groups, &self.sim_box);
-        self.timers.add("tree", t.elapsed().as_secs_f64());
-
-        let t = Instant::now();
-        let r = self.density(&tree);
-        let density = self
-            .comm
-            .all_ok(r.as_ref().map(|_| ()).map_err(|e| e.clone()))
-            .and(r)?;
-        self.timers.add("density", t.elapsed().as_secs_f64());
+        let (density, tree) = self.density(&mut traffic)?;
+        // The halo's share is timed apart.
+        let halo_time = self.timers.get("halo") + self.timers.get("tree");
+        self.timers
+            .add("density", t.elapsed().as_secs_f64() - halo_time);
 
         let t = Instant::now();
         let (pou, pou_pairs) = self.partition_of_unity(&tree);
-        self.timers.add("pou", t.elapsed().as_secs_f64());
         drop(tree);
+        self.timers.add("pou", t.elapsed().as_secs_f64());
 
-        let own = self.own_particles();
+        let own = self.halo.local.clone();
         let cons = conserved(self.comm, &self.parts, own);
+        // This rank's work: every kernel evaluation, also those of groups
+        // that outgrew the halo and were solved again.
         let local_work = density.pair_interactions + pou_pairs;
         let pair_interactions = self.comm.sum_u64(local_work);
-        // The most loaded rank's work over the mean.
         let mean_work = pair_interactions as f64 / self.comm.size() as f64;
+        self.imbalance = self.comm.max_u64(local_work) as f64 / mean_work.max(1.0);
         let work = Work {
             pair_interactions,
-            imbalance: self.comm.max_u64(local_work) as f64 / mean_work.max(1.0),
+            imbalance: self.imbalance,
+            ghosts: self.comm.sum_u64(self.halo.n_ghosts() as u64),
+            halo_rounds: traffic.halo_rounds,
+            migrated: self.comm.sum_u64(traffic.migrated),
+            bytes_sent: self
+                .comm
+                .sum_u64(self.comm.bytes_sent() - traffic.bytes_before),
         };
-        let t = Instant::now();
-        let r = self.output(&cons, &pou, &work, t_step);
-        self.comm.all_ok(r)?;
-        self.timers.add("io", t.elapsed().as_secs_f64());
+        if self.step == 0 {
+            let t = Instant::now();
+            self.snapshot(0)?;
+            self.timers.add("io", t.elapsed().as_secs_f64());
+        }
+        let every = self.plan.loaded.scene.output.diagnostics_every;
+        if self.step.is_multiple_of(every) {
+            if let Some(csv) = csv.as_mut() {
+                let mut row = diagnostics_row(self.step, self.time, dt, &cons, &pou, &work);
+                for (stage, s) in self.timers.stages() {
+                    row.push((format!("wall_{stage}"), *s));
+                }
+                row.push(("wall_step".into(), t_step.elapsed().as_secs_f64()));
+                let r = csv.write_row(&row);
+                // Only rank 0 writes; a failure there stops every rank.
+                self.comm.all_ok(r)?;
+            } else {
+                self.comm.all_ok(Ok(()))?;
+            }
+        }
         Ok(RunSummary {
             conserved: cons,
             pou,
             density,
             pair_interactions,
-            timers: self.timers,
+            work,
+            steps: self.step,
+            timers: Timers::default(),
         })
     }
 
-    /// Key order, coincidence check, groups, and this rank's share.
-    fn domain(&mut self) -> Result<(), String> {
-        let (keys, order) = sort_order(&self.parts.pos, &self.parts.id, &self.sim_box);
-        self.parts.permute(&order);
-        check_coincident(&self.parts.pos, &self.parts.id, &keys)?;
-        self.keys = keys;
+    /// Keys over the global box; new key ranges when the last step's work
+    /// was out of balance (and at the start, by count); migration; key
+    /// order; coincidence check; groups.
+    fn domain(&mut self, traffic: &mut Traffic) -> Result<(), String> {
+        let mut locals = self.halo.locals(&self.parts);
+        self.parts = Particles::default();
+        if !self.sim_box.periodic {
+            self.sim_box = global_bounding(self.comm, &locals);
+        }
+        let (keys, order) = sort_order(&locals.pos, &locals.id, &self.sim_box);
+        locals.permute(&order);
+        if self.imbalance > self.plan.loaded.scene.domain.max_imbalance {
+            // Weight: the particle's kernel evaluations of the last step
+            // (none at the start, where the count decides).
+            let weights: Vec<u64> = locals.work.iter().map(|&w| 1 + w).collect();
+            self.split = balanced_split(self.comm, &keys, &weights);
+        }
+        let (mut locals, moved) = migrate(self.comm, locals, &keys, &self.split);
+        traffic.migrated = moved.sent;
+        let (keys, order) = sort_order(&locals.pos, &locals.id, &self.sim_box);
+        locals.permute(&order);
+        check_coincident(&locals.pos, &locals.id, &keys)?;
         let size = self.plan.loaded.scene.sph.group_size;
-        self.groups = build_groups(&self.keys, &self.parts.pos, size);
-        self.own_groups = share(&self.groups, self.comm.rank(), self.comm.size());
+        self.groups = build_groups(&keys, &locals.pos, size);
+        self.halo = Halo::none(self.comm.size(), locals.len());
+        self.parts = locals;
         Ok(())
     }
 
     /// A progress bar over this rank's particles: drawn on rank 0 when
     /// stderr is a terminal, hidden (and nearly free) otherwise.
     fn stage_bar(&self, what: &'static str) -> ProgressBar {
-        let n = self.own_particles().len() as u64;
-        if !(self.opts.verbose && std::io::stderr().is_terminal()) {
+        let n = self.halo.local.len() as u64;
+        let shown = self.opts.verbose && self.comm.is_root() && std::io::stderr().is_terminal();
+        if !shown {
             return ProgressBar::hidden();
         }
         let bar = ProgressBar::new(n);
@@ -164,26 +307,39 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         bar
     }
 
-    fn own_particles(&self) -> Range<usize> {
-        let g = &self.groups[self.own_groups.clone()];
-        match (g.first(), g.last()) {
-            (Some(a), Some(b)) => a.start..b.end,
-            _ => 0..0,
-        }
-    }
-
-    fn density(&mut self, tree: &NeighbourTree) -> Result<DensityReport, String> {
-        let n = self.plan.n_neighbours;
-        let h_max = if self.sim_box.periodic {
+    fn h_max(&self) -> f64 {
+        if self.sim_box.periodic {
             0.5 * self.sim_box.min_edge() * (1.0 - 1e-12)
         } else {
             2.0 * self.sim_box.diagonal()
-        };
+        }
+    }
+
+    /// The h solve over halos: each round builds the halo for the groups'
+    /// reaches and solves the groups still pending; a group whose member
+    /// outgrew its reach asks for more, and the round repeats for it alone.
+    /// Then ρ is refreshed on the ghosts. Returns the work and the tree over
+    /// the final store.
+    fn density(&mut self, traffic: &mut Traffic) -> Result<(DensityReport, NeighbourTree), String> {
+        let n = self.plan.n_neighbours;
+        let h_max = self.h_max();
         // Particles without an H (from the IC file) start from their cell's.
-        let guess = first_guess(&self.keys, &self.parts.mass, &self.sim_box, n, h_max);
-        for (h, g) in self.parts.h.iter_mut().zip(guess) {
-            if *h <= 0.0 {
-                *h = g;
+        if self
+            .comm
+            .max_u64(self.parts.h.iter().any(|&h| h <= 0.0) as u64)
+            == 1
+        {
+            let keys: Vec<u64> = self
+                .parts
+                .pos
+                .iter()
+                .map(|&x| morton_key(x, &self.sim_box))
+                .collect();
+            let guess = first_guess_distributed(self.comm, &keys, &self.sim_box, n, h_max);
+            for (h, g) in self.parts.h.iter_mut().zip(guess) {
+                if *h <= 0.0 {
+                    *h = g;
+                }
             }
         }
         let params = DensityParams {
@@ -191,146 +347,178 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             tolerance: self.plan.loaded.scene.sph.h_tolerance,
             h_max,
         };
-        let groups = &self.groups[self.own_groups.clone()];
+        // Each particle's halo reach: room for its near lists beyond H.
+        let one_rank = self.comm.size() == 1;
+        let mut reach: Vec<f64> = self
+            .parts
+            .h
+            .iter()
+            .map(|&h| {
+                if one_rank {
+                    f64::INFINITY
+                } else {
+                    HALO_REACH * h.min(h_max)
+                }
+            })
+            .collect();
+        let mut pending: Vec<usize> = (0..self.groups.len()).collect();
+        let mut report = DensityReport::default();
         let bar = self.stage_bar("density: h solve");
-        let report = solve_density::<K, B>(&self.bnd, &mut self.parts, groups, tree, &params, &bar)
+        loop {
+            traffic.halo_rounds += 1;
+            let t = Instant::now();
+            let tree = self.build_halo(&reach);
+            self.timers.add("halo", t.elapsed().as_secs_f64());
+            let shift = self.halo.local.start;
+            let groups: Vec<Group> = pending
+                .iter()
+                .map(|&k| shifted(&self.groups[k], shift))
+                .collect();
+            let mut store_reach = vec![0.0; self.parts.len()];
+            store_reach[self.halo.local.clone()].copy_from_slice(&reach);
+            let out = solve_density_within::<K, B>(
+                &self.bnd,
+                &mut self.parts,
+                &groups,
+                &store_reach,
+                &tree,
+                &params,
+                &bar,
+            )
             .map_err(|e| e.to_string());
-        bar.finish_and_clear();
-        let report = report?;
-        let own = self.own_particles();
-        gather_field(self.comm, &mut self.parts.h, own.clone());
-        gather_field(self.comm, &mut self.parts.rho, own.clone());
-        gather_field(self.comm, &mut self.parts.omega, own.clone());
-        gather_counts(self.comm, &mut self.parts.neighbours, own);
-        Ok(report)
+            self.comm
+                .all_ok(out.as_ref().map(|_| ()).map_err(|e| e.clone()))?;
+            let out = out?;
+            if std::env::var_os("CONSPH_DEBUG_HALO").is_some() {
+                eprintln!(
+                    "rank {} round {}: {} pending, {} ghosts, {} short",
+                    self.comm.rank(),
+                    traffic.halo_rounds,
+                    groups.len(),
+                    self.halo.n_ghosts(),
+                    out.short.len()
+                );
+            }
+            report = report.merge(out.report);
+            // A short group widens its members' reach by what the one that
+            // stopped it lacked, and a margin.
+            pending = out
+                .short
+                .iter()
+                .map(|&(k, i, needed)| {
+                    let g = pending[k];
+                    let grow = (needed / reach[i - shift]).max(1.0) * HALO_WIDEN;
+                    for r in &mut reach[self.groups[g].range()] {
+                        *r *= grow;
+                    }
+                    g
+                })
+                .collect();
+            if self.comm.max_u64(pending.len() as u64) == 0 {
+                bar.finish_and_clear();
+                let t = Instant::now();
+                self.halo.refresh(self.comm, &mut [&mut self.parts.rho]);
+                self.timers.add("halo", t.elapsed().as_secs_f64());
+                return Ok((report, tree));
+            }
+        }
     }
 
+    /// Replaces the ghosts by the halo that holds every particle within
+    /// `reach[i]` of each of this rank's particles i, and returns the tree
+    /// over ghosts and particles.
+    fn build_halo(&mut self, reach: &[f64]) -> NeighbourTree {
+        let size = self.plan.loaded.scene.sph.group_size;
+        let locals = self.halo.locals(&self.parts);
+        self.parts = Particles::default();
+        let t = Instant::now();
+        let local_tree = NeighbourTree::build(&self.groups, &self.sim_box);
+        self.timers.add("tree", t.elapsed().as_secs_f64());
+        let (halo, parts) = Halo::build(
+            self.comm,
+            &self.bnd,
+            locals,
+            &self.groups,
+            reach,
+            &local_tree,
+        );
+        drop(local_tree);
+        self.halo = halo;
+        self.parts = parts;
+        let t = Instant::now();
+        // Groups over the whole store in index order: the ghosts' runs are
+        // cut like the rank's own.
+        let own = self.halo.local.clone();
+        let mut all = self.ghost_groups(0..own.start, size);
+        all.extend(self.groups.iter().map(|g| shifted(g, own.start)));
+        all.extend(self.ghost_groups(own.end..self.parts.len(), size));
+        let tree = NeighbourTree::build(&all, &self.sim_box);
+        self.timers.add("tree", t.elapsed().as_secs_f64());
+        tree
+    }
+
+    /// Groups of the ghosts in `range` of the store.
+    fn ghost_groups(&self, range: std::ops::Range<usize>, size: usize) -> Vec<Group> {
+        let pos = &self.parts.pos[range.clone()];
+        let keys: Vec<u64> = pos.iter().map(|&x| morton_key(x, &self.sim_box)).collect();
+        build_groups(&keys, pos, size)
+            .iter()
+            .map(|g| shifted(g, range.start))
+            .collect()
+    }
+
+    /// M0, G and M1 of this rank's particles.
     fn partition_of_unity(&mut self, tree: &NeighbourTree) -> (PouStats, u64) {
-        let groups = &self.groups[self.own_groups.clone()];
+        let shift = self.halo.local.start;
+        let groups: Vec<Group> = self.groups.iter().map(|g| shifted(g, shift)).collect();
         let bar = self.stage_bar("partition of unity");
         let (moments, pairs) =
-            partition_of_unity::<K, B>(&self.bnd, &mut self.parts, groups, tree, &bar);
+            partition_of_unity::<K, B>(&self.bnd, &mut self.parts, &groups, tree, &bar);
         bar.finish_and_clear();
-        let own = self.own_particles();
-        gather_field(self.comm, &mut self.parts.m0, own);
         (pou_stats(self.comm, &moments), pairs)
     }
 
-    fn output(
-        &self,
-        cons: &Conserved,
-        pou: &PouStats,
-        work: &Work,
-        t_step: Instant,
-    ) -> Result<(), String> {
-        if !self.comm.is_root() {
-            return Ok(());
+    /// Ballistic drift of this rank's particles, x ← x + v dt (wrapped into
+    /// a periodic box); the ghosts are dropped.
+    fn drift(&mut self, dt: f64) {
+        let mut p = self.halo.locals(&self.parts);
+        for (x, v) in p.pos.iter_mut().zip(&p.vel) {
+            for d in 0..3 {
+                x[d] += v[d] * dt;
+                if self.sim_box.periodic {
+                    x[d] = wrap_into_box(x[d], self.sim_box.size[d]);
+                }
+            }
         }
-        let dir = &self.opts.out_dir;
-        std::fs::create_dir_all(dir)
-            .map_err(|e| format!("cannot create output folder {}: {e}", dir.display()))?;
-        let path = snapshot_path(dir, 0);
+        self.halo = Halo::none(self.comm.size(), p.len());
+        self.parts = p;
+        self.time += dt;
+    }
+
+    /// Snapshot `index` from every rank's particles, rows in global key
+    /// order.
+    fn snapshot(&self, index: usize) -> Result<(), String> {
+        let path = snapshot_path(&self.opts.out_dir, index);
         let meta = SnapshotMeta {
             time: self.time,
             sim_box: &self.sim_box,
             units: &self.plan.units,
             params: &self.plan.params,
         };
-        let t_io = Instant::now();
-        write_snapshot(&path, &self.parts, &meta)?;
-        // The row's io time is the snapshot's (the row cannot time itself).
-        let mut timers = self.timers.clone();
-        timers.add("io", t_io.elapsed().as_secs_f64());
-        let mut csv = DiagnosticsCsv::create(&dir.join("diagnostics.csv"))?;
-        let mut row = diagnostics_row(0, self.time, 0.0, cons, pou, work);
-        for (stage, s) in timers.stages() {
-            row.push((format!("wall_{stage}"), *s));
-        }
-        row.push(("wall_step".into(), t_step.elapsed().as_secs_f64()));
-        csv.write_row(&row)?;
-        if self.opts.verbose {
+        write_snapshot_ranks(self.comm, &path, &self.particles(), &meta)?;
+        if self.opts.verbose && self.comm.is_root() {
             eprintln!("wrote {}", path.display());
         }
         Ok(())
     }
 }
 
-/// The work of a step.
-struct Work {
-    /// Kernel evaluations inside the support, all loops, all ranks.
-    pair_interactions: u64,
-    /// The most loaded rank's kernel evaluations over the mean.
-    imbalance: f64,
-}
-
-/// The columns of DESIGN.md §5 (and the decomposition issue's `imbalance`)
-/// before the timers.
-fn diagnostics_row(
-    step: u64,
-    time: f64,
-    dt: f64,
-    c: &Conserved,
-    p: &PouStats,
-    w: &Work,
-) -> Vec<(String, f64)> {
-    let cols: [(&str, f64); 28] = [
-        ("step", step as f64),
-        ("time", time),
-        ("dt", dt),
-        ("n_particles", c.n_particles as f64),
-        ("e_kin", c.e_kin),
-        ("e_int", c.e_int),
-        ("e_pot", c.e_pot),
-        ("e_tot", c.e_tot()),
-        ("px", c.p[0]),
-        ("py", c.p[1]),
-        ("pz", c.p[2]),
-        ("lx", c.l[0]),
-        ("ly", c.l[1]),
-        ("lz", c.l[2]),
-        ("rho_max", c.rho_max),
-        ("m0_mean", p.m0_mean),
-        ("m0_std", p.m0_std),
-        ("m0_min", p.m0_min),
-        ("m0_max", p.m0_max),
-        ("m1_mean", p.m1_mean),
-        ("m1_max", p.m1_max),
-        ("grad_m0_mean", p.grad_m0_mean),
-        ("grad_m0_max", p.grad_m0_max),
-        ("neighbours_mean", c.neighbours_mean),
-        ("neighbours_min", c.neighbours_min as f64),
-        ("neighbours_max", c.neighbours_max as f64),
-        ("pair_interactions", w.pair_interactions as f64),
-        ("imbalance", w.imbalance),
-    ];
-    cols.iter().map(|(k, v)| (k.to_string(), *v)).collect()
-}
-
-/// Rank `rank`'s contiguous share of the groups, balanced by particle count.
-fn share(groups: &[Group], rank: usize, size: usize) -> Range<usize> {
-    let total = groups.last().map_or(0, |g| g.end);
-    let cut = |r: usize| {
-        let target = total * r / size;
-        groups.partition_point(|g| g.start < target)
-    };
-    cut(rank)..cut(rank + 1)
-}
-
-/// Replaces `v` by the concatenation of every rank's `own` slice.
-fn gather_field(comm: &Comm, v: &mut [f64], own: Range<usize>) {
-    if comm.size() > 1 {
-        let all = comm.all_gather_f64(&v[own]);
-        v.copy_from_slice(&all);
-    }
-}
-
-fn gather_counts(comm: &Comm, v: &mut [u32], own: Range<usize>) {
-    if comm.size() > 1 {
-        let mine: Vec<f64> = v[own].iter().map(|&c| c as f64).collect();
-        let all = comm.all_gather_f64(&mine);
-        for (d, s) in v.iter_mut().zip(all) {
-            *d = s as u32;
-        }
+/// `g` with its indices moved by `shift`.
+fn shifted(g: &Group, shift: usize) -> Group {
+    Group {
+        start: g.start + shift,
+        end: g.end + shift,
+        ..*g
     }
 }
 
@@ -359,6 +547,11 @@ impl RunSummary {
             self.conserved.neighbours_mean,
             self.conserved.neighbours_min,
             self.conserved.neighbours_max
+        );
+        let w = &self.work;
+        s += &format!(
+            "  decomposition: imbalance {:.3}, {} ghosts, {} halo rounds, {} migrated, {:.3e} bytes sent\n",
+            w.imbalance, w.ghosts, w.halo_rounds, w.migrated, w.bytes_sent as f64
         );
         s
     }

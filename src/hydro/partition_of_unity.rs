@@ -111,8 +111,9 @@ fn group_moments<K: Kernel, B: Boundary>(
 }
 
 /// The moments of the members of `groups` (in group order), with M0 also
-/// stored in `parts.m0`; needs final H and ρ of all particles. Returns the
-/// kernel evaluations done too.
+/// stored in `parts.m0` and the kernel evaluations added to `parts.work`;
+/// needs final H and ρ of all particles. Returns the kernel evaluations
+/// done too.
 pub fn partition_of_unity<K: Kernel, B: Boundary>(
     bnd: &B,
     parts: &mut Particles,
@@ -138,8 +139,9 @@ pub fn partition_of_unity<K: Kernel, B: Boundary>(
         )
         .collect();
     for (g, m) in groups.iter().zip(&per_group) {
-        for (dst, mi) in parts.m0[g.range()].iter_mut().zip(m) {
-            *dst = mi.m0;
+        for (i, mi) in g.range().zip(m) {
+            parts.m0[i] = mi.m0;
+            parts.work[i] += mi.count as u64;
         }
     }
     let all: Vec<Moments> = per_group.into_iter().flatten().collect();

@@ -8,6 +8,7 @@ use super::{read_attr_f64s, read_attr_string};
 use crate::math::Vec3;
 use crate::particles::Particles;
 use hdf5::File;
+use ndarray::s;
 use std::path::Path;
 
 /// What an IC file holds.
@@ -20,8 +21,15 @@ pub struct IcFile {
     pub periodic: Option<bool>,
 }
 
-/// Reads an IC file; errors name the file and the dataset at fault.
+/// Reads a whole IC file; errors name the file and the dataset at fault.
 pub fn read_ic(path: &Path) -> Result<IcFile, String> {
+    read_ic_slab(path, 0, 1)
+}
+
+/// Reads slab `rank` of `ranks` of an IC file: rows N·rank/ranks up to
+/// N·(rank+1)/ranks of every dataset, so that each rank reads only its
+/// share. Particles without `ParticleIDs` are numbered by row from 1.
+pub fn read_ic_slab(path: &Path, rank: usize, ranks: usize) -> Result<IcFile, String> {
     let shown = path.display();
     if !path.exists() {
         return Err(format!("initial conditions file {shown} does not exist"));
@@ -40,44 +48,51 @@ pub fn read_ic(path: &Path) -> Result<IcFile, String> {
         ));
     }
     let n = shape[0];
-    let read_f64 = |name: &str| -> Result<Option<Vec<f64>>, String> {
+    let rows = n * rank / ranks..n * (rank + 1) / ranks;
+    // Reads rows `rows` of an N or N × `per` dataset, checking its shape.
+    let read_f64 = |name: &str, per: usize| -> Result<Option<Vec<f64>>, String> {
         if !g.link_exists(name) {
             return Ok(None);
         }
         let ds = g
             .dataset(name)
             .map_err(|e| format!("{shown}: {name}: {e}"))?;
-        let v = ds
-            .read_raw::<f64>()
-            .map_err(|e| format!("{shown}: cannot read /PartType0/{name} as numbers: {e}"))?;
+        let shape = ds.shape();
+        let ok = match per {
+            1 => shape == [n] || shape == [n, 1],
+            _ => shape == [n, per],
+        };
+        if !ok {
+            let want = if per == 1 {
+                format!("[{n}]")
+            } else {
+                format!("[{n}, {per}]")
+            };
+            return Err(format!(
+                "{shown}: /PartType0/{name} has shape {shape:?}, expected {want} for N = {n}"
+            ));
+        }
+        let bad =
+            |e: hdf5::Error| format!("{shown}: cannot read /PartType0/{name} as numbers: {e}");
+        let v = if shape.len() == 2 {
+            ds.read_slice_2d::<f64, _>(s![rows.clone(), ..])
+                .map_err(bad)?
+                .into_raw_vec_and_offset()
+                .0
+        } else {
+            ds.read_slice_1d::<f64, _>(rows.clone())
+                .map_err(bad)?
+                .to_vec()
+        };
         Ok(Some(v))
     };
-    let check_len = |name: &str, v: &Vec<f64>, per: usize| {
-        if v.len() != n * per {
-            Err(format!(
-                "{shown}: /PartType0/{name} has {} values, expected {} for N = {n}",
-                v.len(),
-                n * per
-            ))
-        } else {
-            Ok(())
-        }
-    };
+    let m = rows.len();
     let as_vec3 =
         |v: Vec<f64>| -> Vec<Vec3> { v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect() };
-    let pos = as_vec3(read_f64("Coordinates")?.unwrap_or_default());
-    let vel = match read_f64("Velocities")? {
-        Some(v) => {
-            check_len("Velocities", &v, 3)?;
-            as_vec3(v)
-        }
-        None => vec![[0.0; 3]; n],
-    };
-    let mass = match read_f64("Masses")? {
-        Some(v) => {
-            check_len("Masses", &v, 1)?;
-            v
-        }
+    let pos = as_vec3(read_f64("Coordinates", 3)?.unwrap_or_default());
+    let vel = read_f64("Velocities", 3)?.map_or_else(|| vec![[0.0; 3]; m], as_vec3);
+    let mass = match read_f64("Masses", 1)? {
+        Some(v) => v,
         None => {
             let table = f
                 .group("Header")
@@ -85,7 +100,7 @@ pub fn read_ic(path: &Path) -> Result<IcFile, String> {
                 .and_then(|h| read_attr_f64s(&h, "MassTable"))
                 .unwrap_or_default();
             match table.first() {
-                Some(&m) if m > 0.0 => vec![m; n],
+                Some(&m0) if m0 > 0.0 => vec![m0; m],
                 _ => {
                     return Err(format!(
                         "{shown}: no /PartType0/Masses and no positive Header/MassTable[0]"
@@ -94,31 +109,25 @@ pub fn read_ic(path: &Path) -> Result<IcFile, String> {
             }
         }
     };
-    let u = match read_f64("InternalEnergy")? {
-        Some(v) => {
-            check_len("InternalEnergy", &v, 1)?;
-            v
-        }
-        None => vec![0.0; n],
-    };
+    let u = read_f64("InternalEnergy", 1)?.unwrap_or_else(|| vec![0.0; m]);
     let id = if g.link_exists("ParticleIDs") {
-        let v = g
+        let ds = g
             .dataset("ParticleIDs")
-            .and_then(|d| d.read_raw::<u64>())
             .map_err(|e| format!("{shown}: cannot read /PartType0/ParticleIDs: {e}"))?;
-        if v.len() != n {
+        if ds.shape() != [n] {
             return Err(format!(
-                "{shown}: /PartType0/ParticleIDs has {} entries, expected {n}",
-                v.len()
+                "{shown}: /PartType0/ParticleIDs has shape {:?}, expected [{n}]",
+                ds.shape()
             ));
         }
-        v
+        ds.read_slice_1d::<u64, _>(rows.clone())
+            .map_err(|e| format!("{shown}: cannot read /PartType0/ParticleIDs as integers: {e}"))?
+            .to_vec()
     } else {
-        (1..=n as u64).collect()
+        (rows.start as u64 + 1..=rows.end as u64).collect()
     };
     let mut parts = Particles::new(id, pos, vel, mass, u);
-    if let Some(h) = read_f64("SmoothingLength")? {
-        check_len("SmoothingLength", &h, 1)?;
+    if let Some(h) = read_f64("SmoothingLength", 1)? {
         parts.h = h
             .into_iter()
             .map(|x| if x.is_finite() && x > 0.0 { x } else { 0.0 })

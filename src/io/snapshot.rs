@@ -4,11 +4,12 @@
 
 use super::attrs::{array, scalar, string};
 use super::{atomic_path, commit_atomic, discard_atomic, ParamValue};
+use crate::comm::Comm;
 use crate::neighbours::SimBox;
 use crate::particles::Particles;
 use crate::units::Units;
 use hdf5::{File, Group, Location};
-use ndarray::{Array1, Array2};
+use ndarray::{s, Array2};
 use std::path::Path;
 
 /// What a snapshot records besides the particles.
@@ -28,10 +29,12 @@ pub fn snapshot_path(dir: &Path, index: usize) -> std::path::PathBuf {
     dir.join(format!("snapshot_{index:04}.hdf5"))
 }
 
-/// Writes `parts` to `path` atomically.
+/// Writes `parts` to `path` atomically (one process holds every particle).
 pub fn write_snapshot(path: &Path, parts: &Particles, meta: &SnapshotMeta) -> Result<(), String> {
     let tmp = atomic_path(path);
-    let result = write_file(&tmp, parts, meta)
+    let result = File::create(&tmp)
+        .and_then(|f| create_layout(&f, parts.len() as u64, meta))
+        .and_then(|()| write_rows(&tmp, 0, parts))
         .map_err(|e| format!("cannot write snapshot {}: {e}", path.display()));
     match result {
         Ok(()) => commit_atomic(path),
@@ -42,88 +45,148 @@ pub fn write_snapshot(path: &Path, parts: &Particles, meta: &SnapshotMeta) -> Re
     }
 }
 
+/// Writes one snapshot from every rank's `parts`: rank 0 creates the file
+/// (header, units, parameters, datasets of N rows), then each rank in turn
+/// writes its rows after those of the ranks before it (serial HDF5), and
+/// rank 0 moves the finished file into place. Every rank returns the same
+/// result; a failed write on any rank stops all of them and leaves no file.
+pub fn write_snapshot_ranks(
+    comm: &Comm,
+    path: &Path,
+    parts: &Particles,
+    meta: &SnapshotMeta,
+) -> Result<(), String> {
+    if comm.size() == 1 {
+        return write_snapshot(path, parts, meta);
+    }
+    let counts: Vec<u64> = comm
+        .all_gather_u64(&[parts.len() as u64])
+        .iter()
+        .map(|c| c[0])
+        .collect();
+    let total: u64 = counts.iter().sum();
+    let offset: u64 = counts[..comm.rank()].iter().sum();
+    let tmp = atomic_path(path);
+    let shown = path.display();
+    let mut status = Ok(());
+    for turn in 0..comm.size() {
+        let mine = if turn == comm.rank() {
+            let r = if turn == 0 {
+                File::create(&tmp).and_then(|f| create_layout(&f, total, meta))
+            } else {
+                Ok(())
+            };
+            r.and_then(|()| write_rows(&tmp, offset as usize, parts))
+                .map_err(|e| format!("cannot write snapshot {shown}: {e}"))
+        } else {
+            Ok(())
+        };
+        status = comm.all_ok(mine);
+        if status.is_err() {
+            break;
+        }
+    }
+    if comm.is_root() {
+        match &status {
+            Ok(()) => status = commit_atomic(path),
+            Err(_) => discard_atomic(path),
+        }
+    }
+    comm.all_ok(status.map_err(|e| e.to_string()))
+}
+
 fn group(f: &File, name: &str) -> hdf5::Result<Group> {
     f.create_group_builder().obj_track_times(false).create(name)
 }
 
-fn write_file(tmp: &Path, p: &Particles, meta: &SnapshotMeta) -> hdf5::Result<()> {
-    let f = File::create(tmp)?;
-    write_header(&group(&f, "Header")?, p.len() as u64, meta)?;
-    write_units(&group(&f, "Units")?, meta.units)?;
-    write_parameters(&group(&f, "Parameters")?, meta.params)?;
-    let g = group(&f, "PartType0")?;
-    let u = meta.units;
-    let n = p.len();
-    let vec3 = |v: &[[f64; 3]]| {
-        Array2::from_shape_vec((n, 3), v.iter().flatten().copied().collect()).expect("N×3 shape")
-    };
-    let put_vec3 = |name, desc, data: &[[f64; 3]], dims: Dims| {
-        let ds = g
-            .new_dataset_builder()
-            .with_data(&vec3(data))
-            .create(name)?;
-        describe(&ds, desc, dims, u)
-    };
-    put_vec3(
-        "Coordinates",
-        "Positions of the particles",
-        &p.pos,
-        Dims(0, 1, 0),
-    )?;
-    put_vec3(
-        "Velocities",
-        "Velocities of the particles",
-        &p.vel,
-        Dims(0, 1, -1),
-    )?;
-    let put_f64 = |name, desc, data: &[f64], dims: Dims| {
-        let ds = g
-            .new_dataset_builder()
-            .with_data(&Array1::from(data.to_vec()))
-            .create(name)?;
-        describe(&ds, desc, dims, u)
-    };
-    put_f64("Masses", "Masses of the particles", &p.mass, Dims(1, 0, 0))?;
-    put_f64(
+/// A per-particle f64 dataset: name, description, unit, field.
+type F64Field = (&'static str, &'static str, Dims, fn(&Particles) -> &[f64]);
+
+/// The scalar f64 datasets of `/PartType0`.
+const F64_FIELDS: [F64Field; 6] = [
+    ("Masses", "Masses of the particles", Dims(1, 0, 0), |p| {
+        &p.mass
+    }),
+    (
         "Density",
         "SPH density estimate Σ_b m_b W(r_ab, H_a)",
-        &p.rho,
         Dims(1, -3, 0),
-    )?;
-    put_f64(
+        |p| &p.rho,
+    ),
+    (
         "SmoothingLength",
         "Kernel support radius H (W = 0 for r >= H), from (4π/3) H³ ρ = n m",
-        &p.h,
         Dims(0, 1, 0),
-    )?;
-    put_f64(
+        |p| &p.h,
+    ),
+    (
         "InternalEnergy",
         "Specific internal energy",
-        &p.u,
         Dims(0, 2, -2),
-    )?;
-    put_f64("Pressure", "Pressure", &p.pressure, Dims(1, -1, -2))?;
-    put_f64(
+        |p| &p.u,
+    ),
+    ("Pressure", "Pressure", Dims(1, -1, -2), |p| &p.pressure),
+    (
         "PartitionOfUnity",
         "M0 = Σ_b (m_b/ρ_b) W(r_ab, H_a), self term included (1 for an exact partition of unity)",
-        &p.m0,
         Dims(0, 0, 0),
-    )?;
-    let ids = g
-        .new_dataset_builder()
-        .with_data(&Array1::from(p.id.clone()))
-        .create("ParticleIDs")?;
+        |p| &p.m0,
+    ),
+];
+
+/// The N × 3 datasets.
+const VEC3_FIELDS: [(&str, &str, Dims); 2] = [
+    ("Coordinates", "Positions of the particles", Dims(0, 1, 0)),
+    ("Velocities", "Velocities of the particles", Dims(0, 1, -1)),
+];
+
+/// Groups, attributes and empty datasets of `n` rows.
+fn create_layout(f: &File, n: u64, meta: &SnapshotMeta) -> hdf5::Result<()> {
+    write_header(&group(f, "Header")?, n, meta)?;
+    write_units(&group(f, "Units")?, meta.units)?;
+    write_parameters(&group(f, "Parameters")?, meta.params)?;
+    let g = group(f, "PartType0")?;
+    let u = meta.units;
+    let n = n as usize;
+    for (name, desc, dims) in VEC3_FIELDS {
+        let ds = g.new_dataset::<f64>().shape((n, 3)).create(name)?;
+        describe(&ds, desc, dims, u)?;
+    }
+    for (name, desc, dims, _) in F64_FIELDS {
+        let ds = g.new_dataset::<f64>().shape(n).create(name)?;
+        describe(&ds, desc, dims, u)?;
+    }
+    let ids = g.new_dataset::<u64>().shape(n).create("ParticleIDs")?;
     describe(&ids, "Unique particle identifiers", Dims(0, 0, 0), u)?;
-    let nc = g
-        .new_dataset_builder()
-        .with_data(&Array1::from(p.neighbours.clone()))
-        .create("NeighbourCount")?;
+    let nc = g.new_dataset::<u32>().shape(n).create("NeighbourCount")?;
     describe(
         &nc,
         "Number of particles with r < H, self included",
         Dims(0, 0, 0),
         u,
     )?;
+    Ok(())
+}
+
+/// Writes `p` as rows `offset ..` of the datasets of the file at `path`.
+fn write_rows(path: &Path, offset: usize, p: &Particles) -> hdf5::Result<()> {
+    let f = File::open_rw(path)?;
+    let g = f.group("PartType0")?;
+    let n = p.len();
+    let rows = offset..offset + n;
+    let vec3 = |v: &[[f64; 3]]| {
+        Array2::from_shape_vec((n, 3), v.iter().flatten().copied().collect()).expect("N×3 shape")
+    };
+    g.dataset("Coordinates")?
+        .write_slice(&vec3(&p.pos), s![rows.clone(), ..])?;
+    g.dataset("Velocities")?
+        .write_slice(&vec3(&p.vel), s![rows.clone(), ..])?;
+    for (name, _, _, field) in F64_FIELDS {
+        g.dataset(name)?.write_slice(field(p), rows.clone())?;
+    }
+    g.dataset("ParticleIDs")?.write_slice(&p.id, rows.clone())?;
+    g.dataset("NeighbourCount")?
+        .write_slice(&p.neighbours, rows)?;
     f.close()
 }
 

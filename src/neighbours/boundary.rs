@@ -38,20 +38,19 @@ impl SimBox {
     /// The bounding box of a set of positions (open boundaries), padded by a
     /// relative `1e-9` so that every particle lies strictly inside.
     pub fn bounding(pos: &[Vec3]) -> SimBox {
-        let mut lo = [f64::INFINITY; 3];
-        let mut hi = [f64::NEG_INFINITY; 3];
-        for p in pos {
-            for d in 0..3 {
-                lo[d] = lo[d].min(p[d]);
-                hi[d] = hi[d].max(p[d]);
-            }
-        }
+        let (lo, hi) = extremes(pos);
+        SimBox::around(lo, hi)
+    }
+
+    /// The open box of [`bounding`](SimBox::bounding) for the extremes
+    /// `lo`, `hi` of the coordinates.
+    pub fn around(mut lo: Vec3, hi: Vec3) -> SimBox {
         let mut size = [0.0; 3];
         for d in 0..3 {
             let span = (hi[d] - lo[d]).max(1e-300);
             let pad = 1e-9 * span.max(lo[d].abs()).max(hi[d].abs()).max(1e-300);
+            size[d] = hi[d] + pad - (lo[d] - pad);
             lo[d] -= pad;
-            size[d] = hi[d] + pad - lo[d];
         }
         SimBox {
             lo,
@@ -59,6 +58,20 @@ impl SimBox {
             periodic: false,
         }
     }
+}
+
+/// The smallest and largest coordinate in each dimension (infinities for
+/// no positions).
+pub fn extremes(pos: &[Vec3]) -> (Vec3, Vec3) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in pos {
+        for d in 0..3 {
+            lo[d] = lo[d].min(p[d]);
+            hi[d] = hi[d].max(p[d]);
+        }
+    }
+    (lo, hi)
 }
 
 /// How a coordinate difference x_b − x_a becomes a pair separation.

@@ -10,7 +10,7 @@ mod tree;
 #[cfg(test)]
 mod tests;
 
-pub use boundary::{Boundary, Open, Periodic, SimBox};
+pub use boundary::{extremes, Boundary, Open, Periodic, SimBox};
 pub use candidates::Candidates;
 pub use params::{default_n, NeighbourParams, Scaling};
 pub use tree::{NeighbourTree, Segment};

@@ -6,8 +6,10 @@
 
 use crate::math::Vec3;
 
+mod pack;
 mod validate;
 
+pub use pack::{GHOST_WORDS, RECORD_WORDS};
 pub use validate::{check_coincident, check_fields};
 
 /// All particles of this rank.
@@ -36,6 +38,9 @@ pub struct Particles {
     pub neighbours: Vec<u32>,
     /// Partition of unity M0 = Σ_b (m_b / ρ_b) W(r_ab, H_a).
     pub m0: Vec<f64>,
+    /// Kernel evaluations this particle's loops did in the last step: the
+    /// weight of the work-balanced decomposition.
+    pub work: Vec<u64>,
 }
 
 impl Particles {
@@ -66,27 +71,13 @@ impl Particles {
             pressure: vec![0.0; n],
             neighbours: vec![0; n],
             m0: vec![0.0; n],
+            work: vec![0; n],
         }
     }
 
-    /// Reorders every field: particle `i` of the result is particle
-    /// `order[i]` of `self`.
+    /// Reorders every field: particle k of the result is particle
+    /// `order[k]` of the old store.
     pub fn permute(&mut self, order: &[usize]) {
-        fn take<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
-            if v.len() == order.len() {
-                *v = order.iter().map(|&i| v[i]).collect();
-            }
-        }
-        take(&mut self.id, order);
-        take(&mut self.pos, order);
-        take(&mut self.vel, order);
-        take(&mut self.mass, order);
-        take(&mut self.u, order);
-        take(&mut self.h, order);
-        take(&mut self.rho, order);
-        take(&mut self.omega, order);
-        take(&mut self.pressure, order);
-        take(&mut self.neighbours, order);
-        take(&mut self.m0, order);
+        *self = self.select(order);
     }
 }

@@ -1,7 +1,8 @@
 //! Scene files: the TOML schema, `--set` overrides, and the resolved run
 //! plan. Each section is owned by the module that reads it
 //! (`units::UnitsParams`, `problems::IcParams`, `hydro::params::SphParams`,
-//! `io::OutputParams`); all deny unknown keys. A physics section that is
+//! `domain::DomainParams`, `integrate::TimeParams`, `io::OutputParams`);
+//! all deny unknown keys. A physics section that is
 //! absent is off.
 
 mod locate;
@@ -12,7 +13,9 @@ pub use locate::key_line;
 pub use overrides::{apply_override, parse_override};
 pub use plan::{resolve_plan, RunPlan, Stage};
 
+use crate::domain::DomainParams;
 use crate::hydro::params::SphParams;
+use crate::integrate::TimeParams;
 use crate::io::OutputParams;
 use crate::problems::IcParams;
 use crate::units::UnitsParams;
@@ -46,6 +49,12 @@ pub struct Scene {
     /// `[sph]`.
     #[serde(default)]
     pub sph: SphParams,
+    /// `[domain]`.
+    #[serde(default)]
+    pub domain: DomainParams,
+    /// `[time]`.
+    #[serde(default)]
+    pub time: TimeParams,
     /// `[output]`.
     #[serde(default)]
     pub output: OutputParams,

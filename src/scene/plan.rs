@@ -14,8 +14,12 @@ use std::path::{Path, PathBuf};
 /// A stage of a step; each has a timer (`wall_<name>` in diagnostics.csv).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Stage {
-    /// Morton keys, key order, particle groups.
+    /// Ballistic drift (scenes with `time.end > 0`).
+    Drift,
+    /// Morton keys, key ranges, migration, key order, particle groups.
     Domain,
+    /// Ghosts of remote particles within reach, and their refresh.
+    Halo,
     /// The k-d tree over the particles.
     Tree,
     /// Smoothing-length solve and density.
@@ -30,7 +34,9 @@ impl Stage {
     /// Timer name.
     pub fn name(self) -> &'static str {
         match self {
+            Stage::Drift => "drift",
             Stage::Domain => "domain",
+            Stage::Halo => "halo",
             Stage::Tree => "tree",
             Stage::Density => "density",
             Stage::PartitionOfUnity => "pou",
@@ -41,7 +47,13 @@ impl Stage {
     /// What the stage does, for the pipeline listing.
     pub fn describe(self) -> &'static str {
         match self {
-            Stage::Domain => "Morton keys over the box, key order, compact particle groups",
+            Stage::Drift => "x ← x + v dt (no forces yet), wrapped into a periodic box",
+            Stage::Domain => {
+                "Morton keys, work-balanced key ranges, migration, key order, compact groups"
+            }
+            Stage::Halo => {
+                "ghosts of remote particles within reach (widened when H outgrows it), ρ refresh"
+            }
             Stage::Tree => "k-d tree (kiddo) over the groups' centres, periodic images",
             Stage::Density => "per-particle h solve (Newton–bisection) and density by summation",
             Stage::PartitionOfUnity => "M0, its gradient G and first moment M1 per particle",
@@ -89,6 +101,8 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
     s.initial_conditions.validate().map_err(loc)?;
     s.sph.validate().map_err(loc)?;
     s.output.validate().map_err(loc)?;
+    s.domain.validate().map_err(loc)?;
+    s.time.validate().map_err(loc)?;
     let ic = &s.initial_conditions;
     let ic_file = match (&ic.generator, &ic.file) {
         (Generator::File, Some(f)) => Some(find_ic_file(f, &loaded.path).map_err(loc)?),
@@ -126,13 +140,18 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
     resolved.sph.neighbours.n = Some(n);
     let table = toml::Table::try_from(&resolved).map_err(|e| format!("internal: {e}"))?;
     let params = flatten_params(&table);
-    let pipeline = vec![
+    let mut pipeline = vec![];
+    if s.time.end > 0.0 {
+        pipeline.push(Stage::Drift);
+    }
+    pipeline.extend([
         Stage::Domain,
+        Stage::Halo,
         Stage::Tree,
         Stage::Density,
         Stage::PartitionOfUnity,
         Stage::Io,
-    ];
+    ]);
     Ok(RunPlan {
         name,
         units,

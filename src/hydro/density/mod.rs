@@ -10,6 +10,8 @@ mod guess;
 mod solve;
 mod sums;
 
-pub use guess::first_guess;
-pub use solve::{solve_density, DensityError, DensityParams, DensityReport};
+pub use guess::{first_guess, first_guess_distributed};
+pub use solve::{
+    solve_density, solve_density_within, DensityError, DensityParams, DensityReport, SolveOutcome,
+};
 pub use sums::{density_sums, lane_sum, select_within, DensitySums, PairScratch, LANES};

@@ -73,7 +73,8 @@ pub struct DensityReport {
 }
 
 impl DensityReport {
-    fn merge(mut self, o: DensityReport) -> DensityReport {
+    /// The sum of two reports (the largest iteration count of both).
+    pub fn merge(mut self, o: DensityReport) -> DensityReport {
         self.pair_interactions += o.pair_interactions;
         self.candidates += o.candidates;
         self.queries += o.queries;
@@ -151,14 +152,31 @@ struct GroupResult {
     rho: Vec<f64>,
     omega: Vec<f64>,
     count: Vec<u32>,
+    /// Kernel evaluations per member.
+    work: Vec<u64>,
     report: DensityReport,
+    /// Set when a member needed neighbours beyond its reach: the member and
+    /// the radius it needed. The group's results are then incomplete and
+    /// not stored.
+    short: Option<(usize, f64)>,
+}
+
+/// What [`solve_density_within`] did.
+#[derive(Debug, Clone, Default)]
+pub struct SolveOutcome {
+    /// The work done, including that of short groups.
+    pub report: DensityReport,
+    /// Groups (indices into the slice given) whose members needed
+    /// neighbours beyond their reach, with the member (index into the
+    /// store) and the radius it needed; their results are not stored.
+    pub short: Vec<(usize, usize, f64)>,
 }
 
 /// Solves H, ρ, Ω and the neighbour count of every particle, in parallel
-/// over groups. Each particle starts from its `h` (the previous step's, the
-/// IC file's, or [`first_guess`](super::first_guess)); one without starts
-/// from `h_max`. `progress` advances
-/// by the particles of each finished group.
+/// over groups, when every particle is within reach (one rank). Each
+/// particle starts from its `h` (the previous step's, the IC file's, or
+/// [`first_guess`](super::first_guess)); one without starts from `h_max`.
+/// `progress` advances by the particles of each finished group.
 pub fn solve_density<K: Kernel, B: Boundary>(
     bnd: &B,
     parts: &mut Particles,
@@ -167,6 +185,28 @@ pub fn solve_density<K: Kernel, B: Boundary>(
     params: &DensityParams,
     progress: &impl Progress,
 ) -> Result<DensityReport, DensityError> {
+    let reach = vec![f64::INFINITY; parts.len()];
+    let out = solve_density_within::<K, B>(bnd, parts, groups, &reach, tree, params, progress)?;
+    debug_assert!(out.short.is_empty());
+    Ok(out.report)
+}
+
+/// As [`solve_density`], where the store holds every particle within
+/// `reach[i]` of particle i and perhaps no more (a halo): a group whose
+/// member needs a near list beyond its reach is reported short and left
+/// unsolved, for a wider halo. Results depend only on the particles within
+/// reach and their order, so a group solved here gives the same bits as on
+/// one rank.
+pub fn solve_density_within<K: Kernel, B: Boundary>(
+    bnd: &B,
+    parts: &mut Particles,
+    groups: &[Group],
+    reach: &[f64],
+    tree: &NeighbourTree,
+    params: &DensityParams,
+    progress: &impl Progress,
+) -> Result<SolveOutcome, DensityError> {
+    assert_eq!(reach.len(), parts.len());
     let p: &Particles = parts;
     let results: Vec<GroupResult> = groups
         .par_iter()
@@ -174,31 +214,38 @@ pub fn solve_density<K: Kernel, B: Boundary>(
             || (Candidates::default(), PairScratch::default()),
             |(cand, near), g| {
                 // Compiled for AVX2 when the CPU has it (no FMA: same bits).
-                let r = crate::simd::best(
+                let res = crate::simd::best(
                     #[inline(always)]
-                    || solve_group::<K, B>(bnd, p, g, tree, params, cand, near),
+                    || solve_group::<K, B>(bnd, p, g, reach, tree, params, cand, near),
                 );
                 progress.advance(g.range().len() as u64);
-                r
+                res
             },
         )
         .collect::<Result<_, _>>()?;
-    let mut report = DensityReport::default();
-    for (g, r) in groups.iter().zip(results) {
+    let mut out = SolveOutcome::default();
+    for (k, (g, r)) in groups.iter().zip(results).enumerate() {
+        out.report = out.report.merge(r.report);
+        if let Some((i, needed)) = r.short {
+            out.short.push((k, i, needed));
+            continue;
+        }
         parts.h[g.range()].copy_from_slice(&r.h);
         parts.rho[g.range()].copy_from_slice(&r.rho);
         parts.omega[g.range()].copy_from_slice(&r.omega);
         parts.neighbours[g.range()].copy_from_slice(&r.count);
-        report = report.merge(r.report);
+        parts.work[g.range()].copy_from_slice(&r.work);
     }
-    Ok(report)
+    Ok(out)
 }
 
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn solve_group<K: Kernel, B: Boundary>(
     bnd: &B,
     p: &Particles,
     g: &Group,
+    reach: &[f64],
     tree: &NeighbourTree,
     params: &DensityParams,
     cand: &mut Candidates,
@@ -210,7 +257,9 @@ fn solve_group<K: Kernel, B: Boundary>(
         rho: vec![0.0; n],
         omega: vec![0.0; n],
         count: vec![0; n],
+        work: vec![0; n],
         report: DensityReport::default(),
+        short: None,
     };
     let start_h = |i: usize| {
         // No start given: from above, where a bracket is found at once.
@@ -252,6 +301,10 @@ fn solve_group<K: Kernel, B: Boundary>(
                 // A new near list, a little beyond H (never past the
                 // bracket's upper end), from candidates that cover it.
                 near_radius = (m.h * NEAR_MARGIN).min(m.hi).max(m.h);
+                if near_radius > reach[i] {
+                    out.short = Some((i, near_radius));
+                    return Ok(out);
+                }
                 if offset + near_radius > cand.radius {
                     let r = (offset.max(g.extent) + near_radius) * QUERY_MARGIN;
                     cand.gather(tree, g.centre, r, &p.pos, &p.mass);
@@ -269,6 +322,7 @@ fn solve_group<K: Kernel, B: Boundary>(
             m.iterations += 1;
             out.report.candidates += near.len as u64;
             out.report.pair_interactions += s.count as u64;
+            out.work[k] += s.count as u64;
             let n_eff = norm * s.s0 / p.mass[i];
             let residual = n_eff - params.n_target;
             if residual.abs() <= params.tolerance * params.n_target {

@@ -1,0 +1,362 @@
+//! Halos: copies (ghosts) of the remote particles that this rank's loops
+//! can reach, and the refresh of their fields after a loop computed them.
+//!
+//! Each particle a of this rank asks for every particle within its reach
+//! R_a (a margin over its H). The requests travel per group: the group's
+//! centre, the radius of the sphere that covers its members' balls, and the
+//! members' (x_a, R_a). A request goes to the ranks whose particles'
+//! bounding box the covering sphere touches (minimum image in a periodic
+//! box); each of those finds its particles inside the sphere with one query
+//! of its own tree and keeps those inside some member's ball. (Answering
+//! the covering sphere alone would be cheaper to test, but in a clustered
+//! set it reaches into denser gas and doubles the ghosts.) The ghosts from
+//! rank r keep rank r's key order, and rank key ranges ascend with r, so
+//!
+//! ```text
+//! [ghosts from ranks < me] [this rank's particles] [ghosts from ranks > me]
+//! ```
+//!
+//! is the global (key, ID) order restricted to what this rank holds. The
+//! loops then visit neighbours in the same order as on one rank, and give
+//! the same sums bit for bit.
+//!
+//! A ghost is the particle itself, at its own position: distances in a
+//! periodic box are minimum images of differences, so no image copies are
+//! made, and one rank that owns everything needs no ghosts at all.
+
+use super::Group;
+use crate::comm::Comm;
+use crate::math::{norm, Vec3};
+use crate::neighbours::{extremes, Boundary, NeighbourTree};
+use crate::particles::{Particles, GHOST_WORDS};
+use rayon::prelude::*;
+use std::ops::Range;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Words of a request's head (centre, covering radius, member count) and
+/// per member (position, reach).
+const HEAD_WORDS: usize = 5;
+const MEMBER_WORDS: usize = 4;
+/// Requests are answered with radius × (1 + this), so that rounding in the
+/// distance never drops a particle the solve counts as covered.
+const REQUEST_SLACK: f64 = 1e-9;
+
+/// The halo of this rank: who gets which of its particles, and where the
+/// ghosts it received sit.
+#[derive(Debug, Clone, Default)]
+pub struct Halo {
+    /// Indices (into this rank's particles) sent to each rank, ascending.
+    send: Vec<Vec<usize>>,
+    /// Each rank's ghosts in the combined store.
+    ghost_ranges: Vec<Range<usize>>,
+    /// This rank's particles in the combined store.
+    pub local: Range<usize>,
+}
+
+impl Halo {
+    /// No ghosts: the combined store is `n` local particles.
+    pub fn none(ranks: usize, n: usize) -> Halo {
+        Halo {
+            send: vec![Vec::new(); ranks],
+            ghost_ranges: vec![0..0; ranks],
+            local: 0..n,
+        }
+    }
+
+    /// Ghosts held, from all ranks.
+    pub fn n_ghosts(&self) -> usize {
+        self.ghost_ranges.iter().map(|r| r.len()).sum()
+    }
+
+    /// Copies of this rank's particles sent, to all ranks.
+    pub fn n_sent(&self) -> usize {
+        self.send.iter().map(|s| s.len()).sum()
+    }
+
+    /// Builds the halo that holds every remote particle within `reach[a]`
+    /// of each particle a of `locals` (this rank's particles in key order,
+    /// cut into `groups`, with `tree` their neighbour tree). Returns the
+    /// halo and the combined store.
+    pub fn build<B: Boundary>(
+        comm: &Comm,
+        bnd: &B,
+        locals: Particles,
+        groups: &[Group],
+        reach: &[f64],
+        tree: &NeighbourTree,
+    ) -> (Halo, Particles) {
+        let p = comm.size();
+        let me = comm.rank();
+        if p == 1 {
+            let n = locals.len();
+            return (Halo::none(1, n), locals);
+        }
+        // Every rank's bounding box, to address requests.
+        let (lo, hi) = extremes(&locals.pos);
+        let words: Vec<u64> = lo.iter().chain(&hi).map(|x| x.to_bits()).collect();
+        let boxes: Vec<(Vec3, Vec3)> = comm
+            .all_gather_u64(&words)
+            .iter()
+            .map(|w| {
+                let f = |i: usize| f64::from_bits(w[i]);
+                ([f(0), f(1), f(2)], [f(3), f(4), f(5)])
+            })
+            .collect();
+        let mut out_req = vec![Vec::new(); p];
+        for g in groups {
+            let c = g.centre;
+            let cover = g
+                .range()
+                .map(|a| {
+                    let x = locals.pos[a];
+                    norm([0, 1, 2].map(|d| bnd.separation(x[d] - c[d], d))) + reach[a]
+                })
+                .fold(0.0, f64::max);
+            for (rank, (blo, bhi)) in boxes.iter().enumerate() {
+                if rank != me && touches(bnd, c, cover, *blo, *bhi) {
+                    let w = &mut out_req[rank];
+                    w.extend([c[0], c[1], c[2], cover].map(f64::to_bits));
+                    w.push(g.range().len() as u64);
+                    for a in g.range() {
+                        let x = locals.pos[a];
+                        w.extend([x[0], x[1], x[2], reach[a]].map(f64::to_bits));
+                    }
+                }
+            }
+        }
+        let in_req = comm.all_to_all_u64(&out_req);
+        drop(out_req);
+        let send: Vec<Vec<usize>> = in_req
+            .iter()
+            .map(|words| answer(bnd, tree, &locals.pos, words))
+            .collect();
+        let mut out_ghosts = vec![Vec::new(); p];
+        for (rank, idx) in send.iter().enumerate() {
+            out_ghosts[rank].reserve(idx.len() * GHOST_WORDS);
+            for &i in idx {
+                locals.pack_ghost(i, &mut out_ghosts[rank]);
+            }
+        }
+        let in_ghosts = comm.all_to_all_u64(&out_ghosts);
+        drop(out_ghosts);
+        let mut combined = Particles::default();
+        let mut ghost_ranges = vec![0..0; p];
+        let mut local = 0..0;
+        for (rank, words) in in_ghosts.iter().enumerate() {
+            if rank == me {
+                let start = combined.len();
+                combined.append(&locals);
+                local = start..combined.len();
+            } else {
+                let start = combined.len();
+                combined.push_ghosts(words);
+                ghost_ranges[rank] = start..combined.len();
+            }
+        }
+        (
+            Halo {
+                send,
+                ghost_ranges,
+                local,
+            },
+            combined,
+        )
+    }
+
+    /// This rank's particles, taken out of the combined store.
+    pub fn locals(&self, combined: &Particles) -> Particles {
+        let idx: Vec<usize> = self.local.clone().collect();
+        combined.select(&idx)
+    }
+
+    /// Copies the values of `fields` (each over the combined store) from
+    /// their owners to the ghosts, through the send lists of [`build`].
+    ///
+    /// [`build`]: Halo::build
+    pub fn refresh(&self, comm: &Comm, fields: &mut [&mut [f64]]) {
+        if comm.size() == 1 {
+            return;
+        }
+        let nf = fields.len();
+        let out: Vec<Vec<u64>> = self
+            .send
+            .iter()
+            .map(|idx| {
+                let mut w = Vec::with_capacity(idx.len() * nf);
+                for &i in idx {
+                    for f in fields.iter() {
+                        w.push(f[self.local.start + i].to_bits());
+                    }
+                }
+                w
+            })
+            .collect();
+        let got = comm.all_to_all_u64(&out);
+        for (rank, words) in got.iter().enumerate() {
+            let range = self.ghost_ranges[rank].clone();
+            debug_assert_eq!(words.len(), range.len() * nf);
+            for (slot, rec) in range.zip(words.chunks_exact(nf.max(1))) {
+                for (f, &w) in fields.iter_mut().zip(rec) {
+                    f[slot] = f64::from_bits(w);
+                }
+            }
+        }
+    }
+}
+
+/// One group's request: the covering sphere and the members' balls.
+struct Request {
+    centre: Vec3,
+    cover: f64,
+    members: Vec<(Vec3, f64)>,
+}
+
+fn parse_requests(words: &[u64]) -> Vec<Request> {
+    let f = f64::from_bits;
+    let mut out = Vec::new();
+    let mut at = 0;
+    while at < words.len() {
+        let h = &words[at..at + HEAD_WORDS];
+        let m = h[4] as usize;
+        let body = &words[at + HEAD_WORDS..at + HEAD_WORDS + m * MEMBER_WORDS];
+        out.push(Request {
+            centre: [f(h[0]), f(h[1]), f(h[2])],
+            cover: f(h[3]),
+            members: body
+                .chunks_exact(MEMBER_WORDS)
+                .map(|w| ([f(w[0]), f(w[1]), f(w[2])], f(w[3])))
+                .collect(),
+        });
+        at += HEAD_WORDS + m * MEMBER_WORDS;
+    }
+    out
+}
+
+/// The indices of `pos` inside some member's ball of the requests in
+/// `words`, ascending and without repeats: one tree query per request for
+/// its covering sphere, then the exact test per candidate (skipped for
+/// candidates another request already claimed; the union does not depend
+/// on the order).
+fn answer<B: Boundary>(bnd: &B, tree: &NeighbourTree, pos: &[Vec3], words: &[u64]) -> Vec<usize> {
+    let reqs = parse_requests(words);
+    let flag: Vec<AtomicBool> = (0..pos.len()).map(|_| AtomicBool::new(false)).collect();
+    let slack2 = (1.0 + REQUEST_SLACK) * (1.0 + REQUEST_SLACK);
+    reqs.par_iter().for_each_init(Vec::new, |hits, rq| {
+        hits.clear();
+        tree.within(rq.centre, rq.cover * (1.0 + REQUEST_SLACK), pos, hits);
+        for &b in hits.iter() {
+            if flag[b as usize].load(Ordering::Relaxed) {
+                continue;
+            }
+            let xb = pos[b as usize];
+            let inside = rq.members.iter().any(|(xa, r)| {
+                let d = [0, 1, 2].map(|k| bnd.separation(xb[k] - xa[k], k));
+                d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= r * r * slack2
+            });
+            if inside {
+                flag[b as usize].store(true, Ordering::Relaxed);
+            }
+        }
+    });
+    (0..pos.len())
+        .filter(|&i| flag[i].load(Ordering::Relaxed))
+        .collect()
+}
+
+/// Whether the sphere (c, r) reaches the box [lo, hi] (minimum image).
+fn touches<B: Boundary>(bnd: &B, c: Vec3, r: f64, lo: Vec3, hi: Vec3) -> bool {
+    if lo[0] > hi[0] {
+        return false; // a rank without particles
+    }
+    let mut d2 = 0.0;
+    for d in 0..3 {
+        let half = 0.5 * (hi[d] - lo[d]);
+        let off = bnd.separation(c[d] - 0.5 * (lo[d] + hi[d]), d).abs();
+        let e = (off - half).max(0.0);
+        d2 += e * e;
+    }
+    let reach = r * (1.0 + 2.0 * REQUEST_SLACK);
+    d2 <= reach * reach
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::domain::{build_groups, sort_order};
+    use crate::neighbours::{Open, Periodic, SimBox};
+
+    fn points(n: usize, seed: u64) -> Vec<Vec3> {
+        let mut s = seed;
+        let mut rnd = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        (0..n).map(|_| [rnd(), rnd(), rnd()]).collect()
+    }
+
+    /// The answer to a set of requests is exactly the particles inside
+    /// some sphere, by brute force, in open and periodic boxes.
+    #[test]
+    fn answer_matches_brute_force() {
+        for periodic in [false, true] {
+            let pos = points(3000, 7);
+            let ids: Vec<u64> = (0..pos.len() as u64).collect();
+            let b = SimBox {
+                lo: [0.0; 3],
+                size: [1.0; 3],
+                periodic,
+            };
+            let (keys, order) = sort_order(&pos, &ids, &b);
+            let pos: Vec<Vec3> = order.iter().map(|&i| pos[i]).collect();
+            let groups = build_groups(&keys, &pos, 16);
+            let tree = NeighbourTree::build(&groups, &b);
+            let sep = |d: f64, k: usize| {
+                if periodic {
+                    Periodic { size: [1.0; 3] }.separation(d, k)
+                } else {
+                    Open.separation(d, k)
+                }
+            };
+            let centres = points(40, 99);
+            let reqs: Vec<(Vec3, f64)> = centres
+                .iter()
+                .enumerate()
+                .map(|(k, &c)| (c, 0.02 + 0.005 * k as f64))
+                .collect();
+            // Two requests of 25 and 15 members, each with a covering
+            // sphere about the first member.
+            let mut words = Vec::new();
+            for part in [&reqs[..25], &reqs[25..]] {
+                let c = part[0].0;
+                let cover = part
+                    .iter()
+                    .map(|(x, r)| {
+                        let d = [0, 1, 2].map(|k| sep(x[k] - c[k], k));
+                        norm(d) + r
+                    })
+                    .fold(0.0, f64::max);
+                words.extend([c[0], c[1], c[2], cover].map(f64::to_bits));
+                words.push(part.len() as u64);
+                for (x, r) in part {
+                    words.extend([x[0], x[1], x[2], *r].map(f64::to_bits));
+                }
+            }
+            let got = if periodic {
+                answer(&Periodic { size: [1.0; 3] }, &tree, &pos, &words)
+            } else {
+                answer(&Open, &tree, &pos, &words)
+            };
+            let want: Vec<usize> = (0..pos.len())
+                .filter(|&i| {
+                    reqs.iter().any(|(c, r)| {
+                        let d2: f64 = (0..3).map(|k| sep(pos[i][k] - c[k], k).powi(2)).sum();
+                        d2 <= r * r
+                    })
+                })
+                .collect();
+            assert_eq!(got, want, "periodic = {periodic}");
+        }
+    }
+}

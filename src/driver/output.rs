@@ -1,0 +1,68 @@
+//! The figures of a step that go into `diagnostics.csv`.
+
+use crate::diagnostics::{Conserved, PouStats};
+
+/// The work and traffic of a step, over all ranks.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Work {
+    /// Kernel evaluations inside the support, all loops, all ranks.
+    pub pair_interactions: u64,
+    /// The most loaded rank's kernel evaluations over the mean.
+    pub imbalance: f64,
+    /// Ghosts held, summed over ranks.
+    pub ghosts: u64,
+    /// Halo builds in the h solve (1 unless H outgrew the halo).
+    pub halo_rounds: u64,
+    /// Particles that changed rank.
+    pub migrated: u64,
+    /// Bytes sent between ranks (migration, halos, refreshes, tables).
+    pub bytes_sent: u64,
+}
+
+/// The columns of DESIGN.md §5, then those of the decomposition
+/// (`imbalance`, `ghosts`, `halo_rounds`, `migrated`, `bytes_sent`), before
+/// the timers.
+pub fn diagnostics_row(
+    step: u64,
+    time: f64,
+    dt: f64,
+    c: &Conserved,
+    p: &PouStats,
+    w: &Work,
+) -> Vec<(String, f64)> {
+    let cols: [(&str, f64); 32] = [
+        ("step", step as f64),
+        ("time", time),
+        ("dt", dt),
+        ("n_particles", c.n_particles as f64),
+        ("e_kin", c.e_kin),
+        ("e_int", c.e_int),
+        ("e_pot", c.e_pot),
+        ("e_tot", c.e_tot()),
+        ("px", c.p[0]),
+        ("py", c.p[1]),
+        ("pz", c.p[2]),
+        ("lx", c.l[0]),
+        ("ly", c.l[1]),
+        ("lz", c.l[2]),
+        ("rho_max", c.rho_max),
+        ("m0_mean", p.m0_mean),
+        ("m0_std", p.m0_std),
+        ("m0_min", p.m0_min),
+        ("m0_max", p.m0_max),
+        ("m1_mean", p.m1_mean),
+        ("m1_max", p.m1_max),
+        ("grad_m0_mean", p.grad_m0_mean),
+        ("grad_m0_max", p.grad_m0_max),
+        ("neighbours_mean", c.neighbours_mean),
+        ("neighbours_min", c.neighbours_min as f64),
+        ("neighbours_max", c.neighbours_max as f64),
+        ("pair_interactions", w.pair_interactions as f64),
+        ("imbalance", w.imbalance),
+        ("ghosts", w.ghosts as f64),
+        ("halo_rounds", w.halo_rounds as f64),
+        ("migrated", w.migrated as f64),
+        ("bytes_sent", w.bytes_sent as f64),
+    ];
+    cols.iter().map(|(k, v)| (k.to_string(), *v)).collect()
+}
