@@ -11,6 +11,7 @@ pub mod comm;
 pub mod diagnostics;
 pub mod domain;
 pub mod driver;
+pub mod fault;
 pub mod hydro;
 pub mod integrate;
 pub mod io;

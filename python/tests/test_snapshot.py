@@ -152,7 +152,9 @@ def test_particle_values(case):
 
 def test_open_box_interior_matches_periodic(make_case):
     """An open box has the periodic box's particles; where a particle's kernel
-    does not reach a face, its density and H are the periodic ones."""
+    does not reach a face, its density and H are the periodic ones, to the
+    h solve's tolerance (the first guesses come from cells of different
+    boxes, so the iterations may stop at different points inside it)."""
     periodic, opened = make_case("periodic"), make_case("open")
     ids_p, x_p, rho_p, H_p = by_id(*(gas(periodic, k) for k in (
         "ParticleIDs", "Coordinates", "Density", "SmoothingLength")))
@@ -161,8 +163,9 @@ def test_open_box_interior_matches_periodic(make_case):
     assert np.array_equal(ids_p, ids_o) and np.array_equal(x_p, x_o)
     inner = np.all((x_o > H_o[:, None]) & (x_o < 1 - H_o[:, None]), axis=1)
     assert inner.sum() > 100, "too few interior particles to test"
-    assert np.allclose(rho_o[inner], rho_p[inner], rtol=1e-9)
-    assert np.allclose(H_o[inner], H_p[inner], rtol=1e-9)
+    tol = 10 * 1e-6  # 10 x sph.h_tolerance
+    assert np.allclose(rho_o[inner], rho_p[inner], rtol=tol, atol=0)
+    assert np.allclose(H_o[inner], H_p[inner], rtol=tol, atol=0)
     edge = np.any((x_o < 0.02) | (x_o > 0.98), axis=1)
     assert rho_o[edge].mean() < 0.9 * rho_p[edge].mean(), "edges should miss neighbours"
 

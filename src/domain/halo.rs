@@ -20,14 +20,19 @@
 //! loops then visit neighbours in the same order as on one rank, and give
 //! the same sums bit for bit.
 //!
+//! When the h solve finds a particle whose H outgrew its reach, the halo
+//! is widened ([`Halo::widen`]): only the requests of the groups still
+//! unsolved travel, and only the ghosts not yet held come back.
+//!
 //! A ghost is the particle itself, at its own position: distances in a
 //! periodic box are minimum images of differences, so no image copies are
 //! made, and one rank that owns everything needs no ghosts at all.
 
+use super::sort_order;
 use super::Group;
 use crate::comm::Comm;
 use crate::math::{norm, Vec3};
-use crate::neighbours::{extremes, Boundary, NeighbourTree};
+use crate::neighbours::{extremes, Boundary, NeighbourTree, SimBox};
 use crate::particles::{Particles, GHOST_WORDS};
 use rayon::prelude::*;
 use std::ops::Range;
@@ -73,26 +78,31 @@ impl Halo {
         self.send.iter().map(|s| s.len()).sum()
     }
 
-    /// Builds the halo that holds every remote particle within `reach[a]`
-    /// of each particle a of `locals` (this rank's particles in key order,
-    /// cut into `groups`, with `tree` their neighbour tree). Returns the
-    /// halo and the combined store.
-    pub fn build<B: Boundary>(
+    /// Widens the halo so that it holds every remote particle within
+    /// `reach[a]` of each member a of `groups`, and returns the new store.
+    /// `groups`, `reach` and `tree` (the neighbour tree of this rank's
+    /// particles) index this rank's particles, `store[self.local]`, which
+    /// are in key order over `sim_box`. Ghosts already held stay; only the
+    /// missing ones travel, and each rank's ghosts stay in key order.
+    #[allow(clippy::too_many_arguments)]
+    pub fn widen<B: Boundary>(
+        &mut self,
         comm: &Comm,
         bnd: &B,
-        locals: Particles,
+        sim_box: &SimBox,
+        store: Particles,
         groups: &[Group],
         reach: &[f64],
         tree: &NeighbourTree,
-    ) -> (Halo, Particles) {
+    ) -> Particles {
         let p = comm.size();
         let me = comm.rank();
         if p == 1 {
-            let n = locals.len();
-            return (Halo::none(1, n), locals);
+            return store;
         }
+        let pos = &store.pos[self.local.clone()];
         // Every rank's bounding box, to address requests.
-        let (lo, hi) = extremes(&locals.pos);
+        let (lo, hi) = extremes(pos);
         let words: Vec<u64> = lo.iter().chain(&hi).map(|x| x.to_bits()).collect();
         let boxes: Vec<(Vec3, Vec3)> = comm
             .all_gather_u64(&words)
@@ -108,7 +118,7 @@ impl Halo {
             let cover = g
                 .range()
                 .map(|a| {
-                    let x = locals.pos[a];
+                    let x = pos[a];
                     norm([0, 1, 2].map(|d| bnd.separation(x[d] - c[d], d))) + reach[a]
                 })
                 .fold(0.0, f64::max);
@@ -118,7 +128,7 @@ impl Halo {
                     w.extend([c[0], c[1], c[2], cover].map(f64::to_bits));
                     w.push(g.range().len() as u64);
                     for a in g.range() {
-                        let x = locals.pos[a];
+                        let x = pos[a];
                         w.extend([x[0], x[1], x[2], reach[a]].map(f64::to_bits));
                     }
                 }
@@ -126,41 +136,50 @@ impl Halo {
         }
         let in_req = comm.all_to_all_u64(&out_req);
         drop(out_req);
-        let send: Vec<Vec<usize>> = in_req
+        let fresh: Vec<Vec<usize>> = in_req
             .iter()
-            .map(|words| answer(bnd, tree, &locals.pos, words))
+            .zip(&self.send)
+            .map(|(words, sent)| answer(bnd, tree, pos, words, sent))
             .collect();
         let mut out_ghosts = vec![Vec::new(); p];
-        for (rank, idx) in send.iter().enumerate() {
+        for (rank, idx) in fresh.iter().enumerate() {
             out_ghosts[rank].reserve(idx.len() * GHOST_WORDS);
             for &i in idx {
-                locals.pack_ghost(i, &mut out_ghosts[rank]);
+                store.pack_ghost(self.local.start + i, &mut out_ghosts[rank]);
             }
         }
         let in_ghosts = comm.all_to_all_u64(&out_ghosts);
         drop(out_ghosts);
-        let mut combined = Particles::default();
+        for (sent, new) in self.send.iter_mut().zip(fresh) {
+            if !new.is_empty() {
+                sent.extend(new);
+                sent.sort_unstable();
+            }
+        }
+        // The new store: per rank, the ghosts held and those received, in
+        // key order; this rank's particles in their place.
+        let mut next = Particles::default();
         let mut ghost_ranges = vec![0..0; p];
         let mut local = 0..0;
         for (rank, words) in in_ghosts.iter().enumerate() {
+            let start = next.len();
             if rank == me {
-                let start = combined.len();
-                combined.append(&locals);
-                local = start..combined.len();
-            } else {
-                let start = combined.len();
-                combined.push_ghosts(words);
-                ghost_ranges[rank] = start..combined.len();
+                next.append(&store.select(&self.local.clone().collect::<Vec<_>>()));
+                local = start..next.len();
+                continue;
             }
+            let mut ghosts = store.select(&self.ghost_ranges[rank].clone().collect::<Vec<_>>());
+            if !words.is_empty() {
+                ghosts.push_ghosts(words);
+                let (_, order) = sort_order(&ghosts.pos, &ghosts.id, sim_box);
+                ghosts.permute(&order);
+            }
+            next.append(&ghosts);
+            ghost_ranges[rank] = start..next.len();
         }
-        (
-            Halo {
-                send,
-                ghost_ranges,
-                local,
-            },
-            combined,
-        )
+        self.ghost_ranges = ghost_ranges;
+        self.local = local;
+        next
     }
 
     /// This rank's particles, taken out of the combined store.
@@ -233,13 +252,23 @@ fn parse_requests(words: &[u64]) -> Vec<Request> {
 }
 
 /// The indices of `pos` inside some member's ball of the requests in
-/// `words`, ascending and without repeats: one tree query per request for
+/// `words` and not in `already` (sent before), ascending and without
+/// repeats: one tree query per request for
 /// its covering sphere, then the exact test per candidate (skipped for
 /// candidates another request already claimed; the union does not depend
 /// on the order).
-fn answer<B: Boundary>(bnd: &B, tree: &NeighbourTree, pos: &[Vec3], words: &[u64]) -> Vec<usize> {
+fn answer<B: Boundary>(
+    bnd: &B,
+    tree: &NeighbourTree,
+    pos: &[Vec3],
+    words: &[u64],
+    already: &[usize],
+) -> Vec<usize> {
     let reqs = parse_requests(words);
     let flag: Vec<AtomicBool> = (0..pos.len()).map(|_| AtomicBool::new(false)).collect();
+    for &i in already {
+        flag[i].store(true, Ordering::Relaxed);
+    }
     let slack2 = (1.0 + REQUEST_SLACK) * (1.0 + REQUEST_SLACK);
     reqs.par_iter().for_each_init(Vec::new, |hits, rq| {
         hits.clear();
@@ -258,8 +287,12 @@ fn answer<B: Boundary>(bnd: &B, tree: &NeighbourTree, pos: &[Vec3], words: &[u64
             }
         }
     });
+    let mut was = vec![false; pos.len()];
+    for &i in already {
+        was[i] = true;
+    }
     (0..pos.len())
-        .filter(|&i| flag[i].load(Ordering::Relaxed))
+        .filter(|&i| !was[i] && flag[i].load(Ordering::Relaxed))
         .collect()
 }
 
@@ -344,9 +377,9 @@ mod tests {
                 }
             }
             let got = if periodic {
-                answer(&Periodic { size: [1.0; 3] }, &tree, &pos, &words)
+                answer(&Periodic { size: [1.0; 3] }, &tree, &pos, &words, &[])
             } else {
-                answer(&Open, &tree, &pos, &words)
+                answer(&Open, &tree, &pos, &words, &[])
             };
             let want: Vec<usize> = (0..pos.len())
                 .filter(|&i| {

@@ -16,7 +16,7 @@ use crate::domain::{
     balanced_split, build_groups, migrate, morton_key, sort_order, Group, Halo, KeySplit,
 };
 use crate::hydro::density::{
-    first_guess_distributed, solve_density_within, DensityParams, DensityReport,
+    first_guess_distributed, solve_density_within, DensityParams, DensityReport, Within,
 };
 use crate::hydro::partition_of_unity::partition_of_unity;
 use crate::io::snapshot::{snapshot_path, write_snapshot_ranks, SnapshotMeta};
@@ -30,12 +30,12 @@ use std::io::IsTerminal;
 use std::marker::PhantomData;
 use std::time::Instant;
 
-/// A group's halo reaches this factor times its largest starting H beyond
-/// its extent: room for the solve's near lists (1.1 H) and for H to grow
-/// by a quarter before the halo must be widened.
+/// A particle's halo first reaches this factor times its starting H: room
+/// for the solve's near lists (1.1 H) and for H to grow by a quarter
+/// before the halo must be widened.
 const HALO_REACH: f64 = 1.4;
-/// A group that outgrew its halo asks for this factor beyond what it
-/// needed.
+/// A particle that outgrew its halo asks for this factor beyond the near
+/// list it needed.
 const HALO_WIDEN: f64 = 1.25;
 
 /// What a finished run reports.
@@ -132,62 +132,47 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
     /// Runs the initial state and then every step to `time.end`.
     pub fn run(mut self) -> Result<RunSummary, String> {
         let time = &self.plan.loaded.scene.time;
-        let out_dir = &self.opts.out_dir;
-        if self.comm.is_root() {
-            std::fs::create_dir_all(out_dir)
-                .map_err(|e| format!("cannot create output folder {}: {e}", out_dir.display()))
-        } else {
-            Ok(())
-        }
-        .map_or_else(|e| self.comm.all_ok(Err(e)), |()| self.comm.all_ok(Ok(())))?;
-        let mut csv = if self.comm.is_root() {
-            Some(DiagnosticsCsv::create(&out_dir.join("diagnostics.csv")))
-        } else {
-            None
-        }
-        .transpose();
-        let csv_status = csv.as_ref().map(|_| ()).map_err(|e| e.clone());
-        self.comm.all_ok(csv_status)?;
-        let mut csv = csv.as_mut().ok().and_then(|c| c.as_mut());
-        let mut summary = self.state(&mut csv, 0.0)?;
+        // Created with the first output, so that a run refused in its
+        // first step leaves nothing behind.
+        let mut csv: Option<DiagnosticsCsv> = None;
+        let mut summary = self.state(&mut csv, 0.0, Some(0))?;
         let mut snapshot = 1;
         loop {
             let dt = time.next_dt(self.time);
             if dt <= 0.0 {
                 break;
             }
+            self.flush_timers();
             let t = Instant::now();
             self.drift(dt);
             self.timers.add("drift", t.elapsed().as_secs_f64());
             self.step += 1;
-            summary = self.state(&mut csv, dt)?;
             let last = time.next_dt(self.time) <= 0.0;
-            if last {
-                let t = Instant::now();
-                self.snapshot(snapshot)?;
-                snapshot += 1;
-                self.timers.add("io", t.elapsed().as_secs_f64());
-            }
+            summary = self.state(&mut csv, dt, last.then_some(snapshot))?;
+            snapshot += last as usize;
         }
+        self.flush_timers();
         summary.steps = self.step;
-        for (s, v) in self.timers.stages() {
-            self.total.add(s, *v);
-        }
         summary.timers = self.total;
         Ok(summary)
     }
 
-    /// Domain, halo and density, partition of unity, and the diagnostics of
-    /// the current positions (plus the first snapshot at step 0).
-    fn state(
-        &mut self,
-        csv: &mut Option<&mut DiagnosticsCsv>,
-        dt: f64,
-    ) -> Result<RunSummary, String> {
+    /// Adds the step's timers to the run's, and zeroes them.
+    fn flush_timers(&mut self) {
         for (s, v) in self.timers.stages() {
             self.total.add(s, *v);
         }
         self.timers.reset();
+    }
+
+    /// Domain, halo and density, partition of unity, snapshot `snapshot`
+    /// when given, and the diagnostics of the current positions.
+    fn state(
+        &mut self,
+        csv: &mut Option<DiagnosticsCsv>,
+        dt: f64,
+        snapshot: Option<usize>,
+    ) -> Result<RunSummary, String> {
         let t_step = Instant::now();
         let mut traffic = Traffic {
             bytes_before: self.comm.bytes_sent(),
@@ -228,20 +213,31 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
                 .comm
                 .sum_u64(self.comm.bytes_sent() - traffic.bytes_before),
         };
-        if self.step == 0 {
+        if let Some(index) = snapshot {
             let t = Instant::now();
-            self.snapshot(0)?;
+            let dir = &self.opts.out_dir;
+            let made = match self.comm.is_root() {
+                true => std::fs::create_dir_all(dir)
+                    .map_err(|e| format!("cannot create output folder {}: {e}", dir.display())),
+                false => Ok(()),
+            };
+            self.comm.all_ok(made)?;
+            self.snapshot(index)?;
             self.timers.add("io", t.elapsed().as_secs_f64());
         }
         let every = self.plan.loaded.scene.output.diagnostics_every;
         if self.step.is_multiple_of(every) {
-            if let Some(csv) = csv.as_mut() {
+            if self.comm.is_root() {
                 let mut row = diagnostics_row(self.step, self.time, dt, &cons, &pou, &work);
                 for (stage, s) in self.timers.stages() {
                     row.push((format!("wall_{stage}"), *s));
                 }
                 row.push(("wall_step".into(), t_step.elapsed().as_secs_f64()));
-                let r = csv.write_row(&row);
+                let r = match csv {
+                    Some(c) => c.write_row(&row),
+                    None => DiagnosticsCsv::create(&self.opts.out_dir.join("diagnostics.csv"))
+                        .and_then(|c| csv.insert(c).write_row(&row)),
+                };
                 // Only rank 0 writes; a failure there stops every rank.
                 self.comm.all_ok(r)?;
             } else {
@@ -251,7 +247,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         Ok(RunSummary {
             conserved: cons,
             pou,
-            density,
+            density: global_report(self.comm, &density),
             pair_interactions,
             work,
             steps: self.step,
@@ -361,26 +357,35 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
                 }
             })
             .collect();
+        // Groups with members still to solve, and those members.
         let mut pending: Vec<usize> = (0..self.groups.len()).collect();
+        let mut todo = vec![true; self.parts.len()];
         let mut report = DensityReport::default();
         let bar = self.stage_bar("density: h solve");
+        let t = Instant::now();
+        let local_tree = NeighbourTree::build(&self.groups, &self.sim_box);
+        self.timers.add("tree", t.elapsed().as_secs_f64());
         loop {
             traffic.halo_rounds += 1;
-            let t = Instant::now();
-            let tree = self.build_halo(&reach);
-            self.timers.add("halo", t.elapsed().as_secs_f64());
-            let shift = self.halo.local.start;
+            let tree = self.widen_halo(&reach, &pending, &local_tree);
+            let own = self.halo.local.clone();
             let groups: Vec<Group> = pending
                 .iter()
-                .map(|&k| shifted(&self.groups[k], shift))
+                .map(|&k| shifted(&self.groups[k], own.start))
                 .collect();
             let mut store_reach = vec![0.0; self.parts.len()];
-            store_reach[self.halo.local.clone()].copy_from_slice(&reach);
+            store_reach[own.clone()].copy_from_slice(&reach);
+            let mut store_todo = vec![false; self.parts.len()];
+            store_todo[own.clone()].copy_from_slice(&todo);
+            let within = Within {
+                reach: &store_reach,
+                pending: &store_todo,
+            };
             let out = solve_density_within::<K, B>(
                 &self.bnd,
                 &mut self.parts,
                 &groups,
-                &store_reach,
+                within,
                 &tree,
                 &params,
                 &bar,
@@ -389,31 +394,15 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             self.comm
                 .all_ok(out.as_ref().map(|_| ()).map_err(|e| e.clone()))?;
             let out = out?;
-            if std::env::var_os("CONSPH_DEBUG_HALO").is_some() {
-                eprintln!(
-                    "rank {} round {}: {} pending, {} ghosts, {} short",
-                    self.comm.rank(),
-                    traffic.halo_rounds,
-                    groups.len(),
-                    self.halo.n_ghosts(),
-                    out.short.len()
-                );
-            }
             report = report.merge(out.report);
-            // A short group widens its members' reach by what the one that
-            // stopped it lacked, and a margin.
-            pending = out
-                .short
-                .iter()
-                .map(|&(k, i, needed)| {
-                    let g = pending[k];
-                    let grow = (needed / reach[i - shift]).max(1.0) * HALO_WIDEN;
-                    for r in &mut reach[self.groups[g].range()] {
-                        *r *= grow;
-                    }
-                    g
-                })
-                .collect();
+            // A member short of neighbours asks for what it lacked, and a
+            // margin; it alone is solved again.
+            todo.fill(false);
+            for &(i, needed) in &out.short {
+                reach[i - own.start] = needed * HALO_WIDEN;
+                todo[i - own.start] = true;
+            }
+            pending.retain(|&k| self.groups[k].range().any(|i| todo[i]));
             if self.comm.max_u64(pending.len() as u64) == 0 {
                 bar.finish_and_clear();
                 let t = Instant::now();
@@ -424,27 +413,29 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         }
     }
 
-    /// Replaces the ghosts by the halo that holds every particle within
-    /// `reach[i]` of each of this rank's particles i, and returns the tree
-    /// over ghosts and particles.
-    fn build_halo(&mut self, reach: &[f64]) -> NeighbourTree {
+    /// Widens the halo to hold every particle within `reach[a]` of each
+    /// member a of the groups `pending`, and returns the tree over ghosts
+    /// and particles.
+    fn widen_halo(
+        &mut self,
+        reach: &[f64],
+        pending: &[usize],
+        local_tree: &NeighbourTree,
+    ) -> NeighbourTree {
         let size = self.plan.loaded.scene.sph.group_size;
-        let locals = self.halo.locals(&self.parts);
-        self.parts = Particles::default();
+        let groups: Vec<Group> = pending.iter().map(|&k| self.groups[k]).collect();
         let t = Instant::now();
-        let local_tree = NeighbourTree::build(&self.groups, &self.sim_box);
-        self.timers.add("tree", t.elapsed().as_secs_f64());
-        let (halo, parts) = Halo::build(
+        let store = std::mem::take(&mut self.parts);
+        self.parts = self.halo.widen(
             self.comm,
             &self.bnd,
-            locals,
-            &self.groups,
+            &self.sim_box,
+            store,
+            &groups,
             reach,
-            &local_tree,
+            local_tree,
         );
-        drop(local_tree);
-        self.halo = halo;
-        self.parts = parts;
+        self.timers.add("halo", t.elapsed().as_secs_f64());
         let t = Instant::now();
         // Groups over the whole store in index order: the ghosts' runs are
         // cut like the rank's own.
@@ -510,6 +501,25 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             eprintln!("wrote {}", path.display());
         }
         Ok(())
+    }
+}
+
+/// The density report summed over ranks.
+fn global_report(comm: &Comm, r: &DensityReport) -> DensityReport {
+    let s = comm.sum_u64s(&[
+        r.pair_interactions,
+        r.candidates,
+        r.queries,
+        r.near_lists,
+        r.total_iterations,
+    ]);
+    DensityReport {
+        pair_interactions: s[0],
+        candidates: s[1],
+        queries: s[2],
+        near_lists: s[3],
+        total_iterations: s[4],
+        max_iterations: comm.max_u64(r.max_iterations as u64) as u32,
     }
 }
 

@@ -78,6 +78,15 @@ pub fn write_snapshot_ranks(
             };
             r.and_then(|()| write_rows(&tmp, offset as usize, parts))
                 .map_err(|e| format!("cannot write snapshot {shown}: {e}"))
+                .and_then(|()| {
+                    if crate::fault::injected("snapshot_write", turn) {
+                        Err(format!(
+                            "cannot write snapshot {shown}: injected fault (CONSPH_FAULT)"
+                        ))
+                    } else {
+                        Ok(())
+                    }
+                })
         } else {
             Ok(())
         };

@@ -13,5 +13,6 @@ mod sums;
 pub use guess::{first_guess, first_guess_distributed};
 pub use solve::{
     solve_density, solve_density_within, DensityError, DensityParams, DensityReport, SolveOutcome,
+    Within,
 };
 pub use sums::{density_sums, lane_sum, select_within, DensitySums, PairScratch, LANES};

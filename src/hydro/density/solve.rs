@@ -155,10 +155,31 @@ struct GroupResult {
     /// Kernel evaluations per member.
     work: Vec<u64>,
     report: DensityReport,
-    /// Set when a member needed neighbours beyond its reach: the member and
-    /// the radius it needed. The group's results are then incomplete and
-    /// not stored.
-    short: Option<(usize, f64)>,
+    /// Per member: solved, skipped, or short of neighbours.
+    state: Vec<MemberState>,
+}
+
+/// What became of one member.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum MemberState {
+    /// Not asked for.
+    Skipped,
+    /// Converged; its results are valid.
+    Solved,
+    /// Needed a near list of this radius, beyond its reach.
+    Short(f64),
+}
+
+/// Which members to solve, and how far the store is complete around each:
+/// it holds every particle within `reach[i]` of particle i (infinite on
+/// one rank).
+#[derive(Debug, Clone, Copy)]
+pub struct Within<'a> {
+    /// Radius around each particle of the store inside which the store
+    /// holds every particle.
+    pub reach: &'a [f64],
+    /// The particles to solve.
+    pub pending: &'a [bool],
 }
 
 /// What [`solve_density_within`] did.
@@ -166,10 +187,10 @@ struct GroupResult {
 pub struct SolveOutcome {
     /// The work done, including that of short groups.
     pub report: DensityReport,
-    /// Groups (indices into the slice given) whose members needed
-    /// neighbours beyond their reach, with the member (index into the
-    /// store) and the radius it needed; their results are not stored.
-    pub short: Vec<(usize, usize, f64)>,
+    /// Members (indices into the store) that needed neighbours beyond
+    /// their reach, with the radius they needed; their results are not
+    /// stored.
+    pub short: Vec<(usize, f64)>,
 }
 
 /// Solves H, ρ, Ω and the neighbour count of every particle, in parallel
@@ -186,27 +207,33 @@ pub fn solve_density<K: Kernel, B: Boundary>(
     progress: &impl Progress,
 ) -> Result<DensityReport, DensityError> {
     let reach = vec![f64::INFINITY; parts.len()];
-    let out = solve_density_within::<K, B>(bnd, parts, groups, &reach, tree, params, progress)?;
+    let pending = vec![true; parts.len()];
+    let within = Within {
+        reach: &reach,
+        pending: &pending,
+    };
+    let out = solve_density_within::<K, B>(bnd, parts, groups, within, tree, params, progress)?;
     debug_assert!(out.short.is_empty());
     Ok(out.report)
 }
 
-/// As [`solve_density`], where the store holds every particle within
-/// `reach[i]` of particle i and perhaps no more (a halo): a group whose
-/// member needs a near list beyond its reach is reported short and left
-/// unsolved, for a wider halo. Results depend only on the particles within
-/// reach and their order, so a group solved here gives the same bits as on
-/// one rank.
+/// As [`solve_density`], for the pending members of `groups` only, where
+/// the store holds every particle within `reach[i]` of particle i and
+/// perhaps no more (a halo): a member that needs a near list beyond its
+/// reach is reported short and left unsolved, for a wider halo. A member's
+/// result depends only on the particles within its near lists and their
+/// order, so a member solved here gives the same bits as on one rank.
 pub fn solve_density_within<K: Kernel, B: Boundary>(
     bnd: &B,
     parts: &mut Particles,
     groups: &[Group],
-    reach: &[f64],
+    within: Within,
     tree: &NeighbourTree,
     params: &DensityParams,
     progress: &impl Progress,
 ) -> Result<SolveOutcome, DensityError> {
-    assert_eq!(reach.len(), parts.len());
+    assert_eq!(within.reach.len(), parts.len());
+    assert_eq!(within.pending.len(), parts.len());
     let p: &Particles = parts;
     let results: Vec<GroupResult> = groups
         .par_iter()
@@ -216,7 +243,7 @@ pub fn solve_density_within<K: Kernel, B: Boundary>(
                 // Compiled for AVX2 when the CPU has it (no FMA: same bits).
                 let res = crate::simd::best(
                     #[inline(always)]
-                    || solve_group::<K, B>(bnd, p, g, reach, tree, params, cand, near),
+                    || solve_group::<K, B>(bnd, p, g, within, tree, params, cand, near),
                 );
                 progress.advance(g.range().len() as u64);
                 res
@@ -224,17 +251,21 @@ pub fn solve_density_within<K: Kernel, B: Boundary>(
         )
         .collect::<Result<_, _>>()?;
     let mut out = SolveOutcome::default();
-    for (k, (g, r)) in groups.iter().zip(results).enumerate() {
+    for (g, r) in groups.iter().zip(results) {
         out.report = out.report.merge(r.report);
-        if let Some((i, needed)) = r.short {
-            out.short.push((k, i, needed));
-            continue;
+        for (k, i) in g.range().enumerate() {
+            match r.state[k] {
+                MemberState::Skipped => {}
+                MemberState::Short(needed) => out.short.push((i, needed)),
+                MemberState::Solved => {
+                    parts.h[i] = r.h[k];
+                    parts.rho[i] = r.rho[k];
+                    parts.omega[i] = r.omega[k];
+                    parts.neighbours[i] = r.count[k];
+                    parts.work[i] = r.work[k];
+                }
+            }
         }
-        parts.h[g.range()].copy_from_slice(&r.h);
-        parts.rho[g.range()].copy_from_slice(&r.rho);
-        parts.omega[g.range()].copy_from_slice(&r.omega);
-        parts.neighbours[g.range()].copy_from_slice(&r.count);
-        parts.work[g.range()].copy_from_slice(&r.work);
     }
     Ok(out)
 }
@@ -245,7 +276,7 @@ fn solve_group<K: Kernel, B: Boundary>(
     bnd: &B,
     p: &Particles,
     g: &Group,
-    reach: &[f64],
+    within: Within,
     tree: &NeighbourTree,
     params: &DensityParams,
     cand: &mut Candidates,
@@ -259,14 +290,18 @@ fn solve_group<K: Kernel, B: Boundary>(
         count: vec![0; n],
         work: vec![0; n],
         report: DensityReport::default(),
-        short: None,
+        state: vec![MemberState::Skipped; n],
     };
     let start_h = |i: usize| {
         // No start given: from above, where a bracket is found at once.
         let h0 = if p.h[i] > 0.0 { p.h[i] } else { params.h_max };
         h0.min(params.h_max)
     };
-    let h_first = g.range().map(start_h).fold(0.0, f64::max);
+    let todo = || g.range().filter(|&i| within.pending[i]);
+    if todo().next().is_none() {
+        return Ok(out);
+    }
+    let h_first = todo().map(start_h).fold(0.0, f64::max);
     cand.gather(
         tree,
         g.centre,
@@ -276,8 +311,11 @@ fn solve_group<K: Kernel, B: Boundary>(
     );
     out.report.queries += 1;
     let norm = 4.0 * PI / 3.0 * K::SIGMA;
-    for k in 0..n {
+    'members: for k in 0..n {
         let i = g.start + k;
+        if !within.pending[i] {
+            continue;
+        }
         let xa = p.pos[i];
         let offset = crate::math::norm([
             bnd.separation(xa[0] - g.centre[0], 0),
@@ -301,9 +339,10 @@ fn solve_group<K: Kernel, B: Boundary>(
                 // A new near list, a little beyond H (never past the
                 // bracket's upper end), from candidates that cover it.
                 near_radius = (m.h * NEAR_MARGIN).min(m.hi).max(m.h);
-                if near_radius > reach[i] {
-                    out.short = Some((i, near_radius));
-                    return Ok(out);
+                if near_radius > within.reach[i] {
+                    out.state[k] = MemberState::Short(near_radius);
+                    out.report.total_iterations += m.iterations as u64;
+                    continue 'members;
                 }
                 if offset + near_radius > cand.radius {
                     let r = (offset.max(g.extent) + near_radius) * QUERY_MARGIN;
@@ -330,6 +369,7 @@ fn solve_group<K: Kernel, B: Boundary>(
                 out.rho[k] = K::SIGMA * s.s0 / (m.h * m.h * m.h);
                 out.omega[k] = -s.s2 / (3.0 * s.s0);
                 out.count[k] = s.count;
+                out.state[k] = MemberState::Solved;
                 break;
             }
             if residual < 0.0 {
