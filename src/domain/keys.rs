@@ -1,4 +1,22 @@
-//! Morton (Z-order) keys: 21 bits per dimension interleaved into a u64.
+//! Space-filling-curve keys: the 3D Hilbert curve at 21 bits per dimension,
+//! in a u64.
+//!
+//! The key of a position is its cell on the finest grid (2²¹ cells per
+//! edge) along the Hilbert curve, computed with Skilling's transpose
+//! algorithm (J. Skilling 2004, "Programming the Hilbert curve", AIP Conf.
+//! Proc. 707, 381): the cell coordinates are turned into the "transposed"
+//! Hilbert index, whose bits interleaved give the key.
+//!
+//! Two properties are used throughout:
+//! * the key's leading 3L bits name the level-L octree cell that holds the
+//!   position, so sorted keys are an octree in depth-first order (groups,
+//!   the first guess of H, the coincidence check);
+//! * consecutive cells along the curve share a face, so a contiguous key
+//!   range is a compact domain (Morton order jumps across the box at every
+//!   level, which makes the halos of a rank's range far larger). Each
+//!   binary split of a key range is a box too: the curve visits the eight
+//!   children of a cell in Gray-code order, so its first four (and first
+//!   two) children form a half (a quarter) of the cell.
 
 use crate::math::Vec3;
 use crate::neighbours::SimBox;
@@ -19,23 +37,72 @@ fn spread(v: u64) -> u64 {
     x
 }
 
-/// The Morton key of a position in a box; positions on or past the upper
-/// edge are clamped into the last cell.
+/// The cell of a position on the finest grid; positions on or past the
+/// upper edge are clamped into the last cell.
 #[inline]
-pub fn morton_key(p: Vec3, sim_box: &SimBox) -> u64 {
+fn cell(p: Vec3, sim_box: &SimBox) -> [u32; 3] {
     let cells = (1u64 << KEY_BITS) as f64;
-    let mut c = [0u64; 3];
+    let mut c = [0u32; 3];
     for d in 0..3 {
         let t = (p[d] - sim_box.lo[d]) / sim_box.size[d];
-        c[d] = (t * cells).clamp(0.0, cells - 1.0) as u64;
+        c[d] = (t * cells).clamp(0.0, cells - 1.0) as u32;
     }
-    (spread(c[0]) << 2) | (spread(c[1]) << 1) | spread(c[2])
+    c
+}
+
+/// Skilling's AxesToTranspose for 3 dimensions and `KEY_BITS` bits: the
+/// coordinates become the transposed Hilbert index, in place.
+#[inline]
+fn axes_to_transpose(x: &mut [u32; 3]) {
+    let m = 1u32 << (KEY_BITS - 1);
+    // Inverse undo of the rotations and reflections, level by level.
+    let mut q = m;
+    while q > 1 {
+        let p = q - 1;
+        for i in 0..3 {
+            if x[i] & q != 0 {
+                x[0] ^= p;
+            } else {
+                let t = (x[0] ^ x[i]) & p;
+                x[0] ^= t;
+                x[i] ^= t;
+            }
+        }
+        q >>= 1;
+    }
+    // Gray encode.
+    x[1] ^= x[0];
+    x[2] ^= x[1];
+    let mut t = 0;
+    let mut q = m;
+    while q > 1 {
+        if x[2] & q != 0 {
+            t ^= q - 1;
+        }
+        q >>= 1;
+    }
+    for v in x.iter_mut() {
+        *v ^= t;
+    }
+}
+
+/// The Hilbert key of a grid cell.
+#[inline]
+fn hilbert_of_cell(mut c: [u32; 3]) -> u64 {
+    axes_to_transpose(&mut c);
+    (spread(c[0] as u64) << 2) | (spread(c[1] as u64) << 1) | spread(c[2] as u64)
+}
+
+/// The Hilbert key of a position in a box.
+#[inline]
+pub fn curve_key(p: Vec3, sim_box: &SimBox) -> u64 {
+    hilbert_of_cell(cell(p, sim_box))
 }
 
 /// Keys of all positions, and the permutation that sorts particles by
 /// (key, ID).
 pub fn sort_order(pos: &[Vec3], ids: &[u64], sim_box: &SimBox) -> (Vec<u64>, Vec<usize>) {
-    let keys: Vec<u64> = pos.par_iter().map(|&p| morton_key(p, sim_box)).collect();
+    let keys: Vec<u64> = pos.par_iter().map(|&p| curve_key(p, sim_box)).collect();
     let mut order: Vec<usize> = (0..pos.len()).collect();
     order.par_sort_unstable_by_key(|&i| (keys[i], ids[i]));
     let sorted = order.iter().map(|&i| keys[i]).collect();
@@ -54,17 +121,45 @@ mod tests {
         assert_eq!(spread(0x1f_ffff).count_ones(), 21);
     }
 
+    /// The cells of level L, each the set of finest cells sharing the
+    /// leading 3L key bits: visited along the curve, consecutive ones share
+    /// a face, and every cell is visited once.
     #[test]
-    fn key_orders_octants() {
+    fn consecutive_cells_share_a_face_and_each_is_visited_once() {
+        for level in 1..=4u32 {
+            let n = 1u32 << level;
+            let shift = KEY_BITS - level;
+            let mut cells: Vec<(u64, [u32; 3])> = Vec::new();
+            for x in 0..n {
+                for y in 0..n {
+                    for z in 0..n {
+                        // The centre of the coarse cell on the finest grid.
+                        let c = [x, y, z].map(|v| (v << shift) + (1 << (shift - 1)));
+                        cells.push((hilbert_of_cell(c) >> (3 * shift), [x, y, z]));
+                    }
+                }
+            }
+            cells.sort();
+            let keys: Vec<u64> = cells.iter().map(|c| c.0).collect();
+            assert_eq!(keys, (0..(n as u64).pow(3)).collect::<Vec<_>>());
+            for w in cells.windows(2) {
+                let d: u32 = (0..3).map(|k| w[0].1[k].abs_diff(w[1].1[k])).sum();
+                assert_eq!(d, 1, "level {level}: {:?} → {:?}", w[0], w[1]);
+            }
+        }
+    }
+
+    #[test]
+    fn corners_and_clamping() {
         let b = SimBox {
             lo: [0.0; 3],
             size: [1.0; 3],
             periodic: true,
         };
-        let k0 = morton_key([0.1, 0.1, 0.1], &b);
-        let k7 = morton_key([0.9, 0.9, 0.9], &b);
-        assert!(k0 < k7);
-        assert_eq!(k7 >> 60, 7);
-        assert_eq!(morton_key([1.0, 1.0, 1.0], &b), (1u64 << 63) - 1);
+        assert_eq!(curve_key([0.0; 3], &b), 0);
+        // The last cell of the curve is a corner cell next to the origin's.
+        let top = curve_key([1.0, 1.0, 1.0], &b);
+        assert_eq!(top, curve_key([0.999_999_99; 3], &b));
+        assert!(top < 1 << 63);
     }
 }

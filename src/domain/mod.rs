@@ -19,7 +19,7 @@ mod split;
 
 pub use groups::{build_groups, Group};
 pub use halo::Halo;
-pub use keys::{morton_key, sort_order, KEY_BITS};
+pub use keys::{curve_key, sort_order, KEY_BITS};
 pub use migrate::{migrate, Migration};
 pub use params::DomainParams;
 pub use split::{balanced_split, KeySplit};

@@ -13,7 +13,7 @@ use super::{global_bounding, InitialState, RunOptions};
 use crate::comm::Comm;
 use crate::diagnostics::{conserved, pou_stats, Conserved, DiagnosticsCsv, PouStats, Timers};
 use crate::domain::{
-    balanced_split, build_groups, migrate, morton_key, sort_order, Group, Halo, KeySplit,
+    balanced_split, build_groups, curve_key, migrate, sort_order, Group, Halo, KeySplit,
 };
 use crate::hydro::density::{
     first_guess_distributed, solve_density_within, DensityParams, DensityReport, Within,
@@ -314,7 +314,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
     /// The h solve over halos: each round builds the halo for the groups'
     /// reaches and solves the groups still pending; a group whose member
     /// outgrew its reach asks for more, and the round repeats for it alone.
-    /// Then ρ is refreshed on the ghosts. Returns the work and the tree over
+    /// Then H, ρ and Ω are refreshed on the ghosts. Returns the work and the tree over
     /// the final store.
     fn density(&mut self, traffic: &mut Traffic) -> Result<(DensityReport, NeighbourTree), String> {
         let n = self.plan.n_neighbours;
@@ -329,7 +329,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
                 .parts
                 .pos
                 .iter()
-                .map(|&x| morton_key(x, &self.sim_box))
+                .map(|&x| curve_key(x, &self.sim_box))
                 .collect();
             let guess = first_guess_distributed(self.comm, &keys, &self.sim_box, n, h_max);
             for (h, g) in self.parts.h.iter_mut().zip(guess) {
@@ -406,7 +406,12 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             if self.comm.max_u64(pending.len() as u64) == 0 {
                 bar.finish_and_clear();
                 let t = Instant::now();
-                self.halo.refresh(self.comm, &mut [&mut self.parts.rho]);
+                // What the density loop computed, for the loops that read
+                // it from neighbours (the M0 pass reads ρ; symmetric force
+                // loops will read H and Ω too).
+                let p = &mut self.parts;
+                self.halo
+                    .refresh(self.comm, &mut [&mut p.h, &mut p.rho, &mut p.omega]);
                 self.timers.add("halo", t.elapsed().as_secs_f64());
                 return Ok((report, tree));
             }
@@ -451,7 +456,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
     /// Groups of the ghosts in `range` of the store.
     fn ghost_groups(&self, range: std::ops::Range<usize>, size: usize) -> Vec<Group> {
         let pos = &self.parts.pos[range.clone()];
-        let keys: Vec<u64> = pos.iter().map(|&x| morton_key(x, &self.sim_box)).collect();
+        let keys: Vec<u64> = pos.iter().map(|&x| curve_key(x, &self.sim_box)).collect();
         build_groups(&keys, pos, size)
             .iter()
             .map(|g| shifted(g, range.start))

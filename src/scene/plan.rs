@@ -52,7 +52,7 @@ impl Stage {
                 "Morton keys, work-balanced key ranges, migration, key order, compact groups"
             }
             Stage::Halo => {
-                "ghosts of remote particles within reach (widened when H outgrows it), ρ refresh"
+                "ghosts of remote particles within reach (widened when H outgrows it); H, ρ, Ω refreshed"
             }
             Stage::Tree => "k-d tree (kiddo) over the groups' centres, periodic images",
             Stage::Density => "per-particle h solve (Newton–bisection) and density by summation",
