@@ -1,4 +1,4 @@
-//! Compact groups: the leaves of the octree implied by sorted Morton keys.
+//! Compact groups: the leaves of the octree implied by sorted curve keys.
 
 use crate::math::{norm, Vec3};
 

@@ -1,7 +1,7 @@
 //! The decomposition: space-filling-curve order, the split of the key range
 //! over ranks, migration, halos, and the compact particle groups.
 //!
-//! Particles are kept sorted by their Morton key over the global box (ties
+//! Particles are kept sorted by their Hilbert key over the global box (ties
 //! broken by ID, so the order is canonical). Each rank owns one contiguous
 //! key range ([`KeySplit`]), cut so that the measured work is balanced
 //! ([`balanced_split`]); particles whose key leaves the range move

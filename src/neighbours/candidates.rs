@@ -2,7 +2,7 @@
 //!
 //! One tree query per group (radius = the group's extent plus the largest H
 //! its particles need) yields a superset of every member's neighbours. The
-//! candidates come in particle index order, which is (Morton key, ID)
+//! candidates come in particle index order, which is (Hilbert key, ID)
 //! order, and are packed as structure-of-arrays, so that the per-particle
 //! loops over them are dense, vectorisable, and sum their terms in an order
 //! that depends on neither the tree nor the thread count: a sum over the

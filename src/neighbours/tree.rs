@@ -7,7 +7,7 @@
 //! by distance. The tree is small (N / group size points), a query costs a
 //! few dozen tree results instead of thousands, and the particles come out
 //! as contiguous index ranges, in index order. The particle arrays are kept
-//! in (Morton key, ID) order, a total order that does not depend on the
+//! in (Hilbert key, ID) order, a total order that does not depend on the
 //! tree, the threads or the ranks, so sums over candidates in that order
 //! are reproducible bit for bit.
 

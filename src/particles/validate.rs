@@ -61,7 +61,7 @@ pub fn check_fields(p: &Particles) -> Result<(), String> {
 /// Refuses particles that share one position exactly. Such particles have
 /// identical kernel sums, would feel no force between them and never
 /// separate, which always means broken initial conditions. `keys` are the
-/// particles' Morton keys in the current (sorted by key) order, so
+/// particles' curve keys in the current (sorted by key) order, so
 /// coincident particles are neighbours in that order.
 pub fn check_coincident(pos: &[Vec3], ids: &[u64], keys: &[u64]) -> Result<(), String> {
     let mut pairs = Vec::new();

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 pub enum Stage {
     /// Ballistic drift (scenes with `time.end > 0`).
     Drift,
-    /// Morton keys, key ranges, migration, key order, particle groups.
+    /// Hilbert keys, key ranges, migration, key order, particle groups.
     Domain,
     /// Ghosts of remote particles within reach, and their refresh.
     Halo,
@@ -49,7 +49,7 @@ impl Stage {
         match self {
             Stage::Drift => "x ← x + v dt (no forces yet), wrapped into a periodic box",
             Stage::Domain => {
-                "Morton keys, work-balanced key ranges, migration, key order, compact groups"
+                "Hilbert keys, work-balanced key ranges, migration, key order, compact groups"
             }
             Stage::Halo => {
                 "ghosts of remote particles within reach (widened when H outgrows it); H, ρ, Ω refreshed"

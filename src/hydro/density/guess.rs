@@ -1,5 +1,5 @@
 //! A first smoothing length for particles that have none, from the number
-//! of particles in their Morton cell: a few passes over the sorted keys, no
+//! of particles in their octree cell: a few passes over the sorted keys, no
 //! neighbour search.
 //!
 //! Each particle takes the finest cell of the implied octree that still
