@@ -198,3 +198,17 @@ def test_failed_write_on_one_rank_stops_all(scene, tmp_path):
     assert len(lines) == 1 and "snapshot" in lines[0], err
     left = [p.name for p in out.iterdir() if p.suffix in (".hdf5", ".partial")]
     assert not left, left
+
+
+def test_ic_file_from_two_ranks_matches_one(scene, tmp_path):
+    """`consph ic` on two ranks writes the one-rank file: each rank its slab
+    of the rows, in the generator's order."""
+    sets = {"initial_conditions.generator": "random", "initial_conditions.n_particles": 5000}
+    one, two = tmp_path / "one.hdf5", tmp_path / "two.hdf5"
+    ct.ic(scene, one, sets)
+    argv = ct.command("ic", scene, two, sets, mpirun=mpirun(2))
+    subprocess.run(argv, check=True, capture_output=True, timeout=120)
+    with h5py.File(one) as a, h5py.File(two) as b:
+        for k in ("ParticleIDs", "Coordinates", "Velocities", "Masses", "InternalEnergy"):
+            assert np.array_equal(a["PartType0"][k][...], b["PartType0"][k][...]), k
+        assert int(b["Header"].attrs["NumPart_Total"][0]) == 5000

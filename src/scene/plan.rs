@@ -241,12 +241,26 @@ impl RunPlan {
             u.length_cm, u.mass_g, u.time_s, u.g
         );
         let _ = writeln!(s, "ranks      {ranks} × {threads} thread(s)");
-        let _ = writeln!(s, "pipeline (density only: no forces, no time integration)");
+        let time = &self.loaded.scene.time;
+        let steps = match time.max_dt {
+            Some(dt) if time.end > 0.0 => (time.end / dt).ceil().max(1.0),
+            _ => 0.0,
+        };
+        if steps > 0.0 {
+            let _ = writeln!(
+                s,
+                "pipeline (no forces: {steps:.0} step(s) of ballistic drift to t = {})",
+                time.end
+            );
+        } else {
+            let _ = writeln!(s, "pipeline (density only: no forces, no time integration)");
+        }
         for st in &self.pipeline {
             let _ = writeln!(s, "  {:<8} {}", st.name(), st.describe());
         }
         // Density: ~5 h iterations over ~3–5 n candidates each; M0: one pass.
-        let evals = self.n_particles as f64 * self.n_neighbours * 6.0;
+        // Later steps start from the last H: ~2 iterations.
+        let evals = self.n_particles as f64 * self.n_neighbours * (6.0 + 3.0 * steps);
         let _ = writeln!(
             s,
             "cost       ≈ {evals:.2e} kernel evaluations; ≈ {:.0} MB of particle data",
