@@ -10,6 +10,7 @@ pub mod bench;
 pub mod comm;
 pub mod diagnostics;
 pub mod domain;
+pub mod eos;
 pub mod driver;
 pub mod fault;
 pub mod hydro;

@@ -35,8 +35,20 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
         file: None,
         density: 1.0,
         internal_energy: 0.0,
+        left: None,
+        right: None,
+        blast_energy: None,
+        ambient_pressure: None,
     };
-    let (mut parts, mut sim_box) = generate(&ic, args.n_particles)?;
+    let (mut parts, mut sim_box) = generate(
+        &ic,
+        args.n_particles,
+        &crate::problems::GasContext {
+            gamma: 5.0 / 3.0,
+            n_neighbours: 64.0,
+            kernel: crate::kernel::KernelKind::WendlandC4,
+        },
+    )?;
     if args.open {
         sim_box = SimBox::bounding(&parts.pos);
     }
@@ -131,7 +143,7 @@ fn one<K: Kernel, B: Boundary>(
         solve_density::<K, B>(bnd, parts, groups, tree, params, &()).map_err(|e| e.to_string())?;
     let solve_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let (_, pou_pairs) = partition_of_unity::<K, B>(bnd, parts, groups, tree, &());
+    let (_, pou_pairs) = partition_of_unity::<K, B, false>(bnd, parts, groups, tree, &());
     let pou_s = t.elapsed().as_secs_f64();
     // The M0 pass makes one query per group: time the queries alone.
     let volume: Vec<f64> = parts

@@ -32,7 +32,7 @@ use super::sort_order;
 use super::Group;
 use crate::comm::Comm;
 use crate::math::{norm, Vec3};
-use crate::neighbours::{extremes, Boundary, NeighbourTree, SimBox};
+use crate::neighbours::{extremes, Boundary, NeighbourTree, ScatterTree, SimBox};
 use crate::particles::{Particles, GHOST_WORDS};
 use rayon::prelude::*;
 use std::ops::Range;
@@ -141,6 +141,83 @@ impl Halo {
             .zip(&self.send)
             .map(|(words, sent)| answer(bnd, tree, pos, words, sent))
             .collect();
+        self.add(comm, sim_box, store, fresh)
+    }
+
+    /// Widens the halo with the scatter side of symmetric loops: every
+    /// particle b of this rank whose own ball (x_b, H_b) reaches a group of
+    /// another rank goes there (if not already). `groups` are this rank's
+    /// groups (indices into `store[self.local]`, with final H).
+    pub fn widen_scatter<B: Boundary>(
+        &mut self,
+        comm: &Comm,
+        bnd: &B,
+        sim_box: &SimBox,
+        store: Particles,
+        groups: &[Group],
+    ) -> Particles {
+        let p = comm.size();
+        if p == 1 {
+            return store;
+        }
+        let words: Vec<u64> = groups
+            .iter()
+            .flat_map(|g| {
+                let (c, w) = (g.centre, g.half);
+                [c[0], c[1], c[2], w[0], w[1], w[2]].map(f64::to_bits)
+            })
+            .collect();
+        let boxes = comm.all_gather_u64(&words);
+        let local = self.local.clone();
+        let (pos, h) = (&store.pos[local.clone()], &store.h[local]);
+        let fresh: Vec<Vec<usize>> = boxes
+            .iter()
+            .enumerate()
+            .map(|(rank, w)| {
+                if rank == comm.rank() {
+                    return Vec::new();
+                }
+                let theirs: Vec<Group> = w
+                    .chunks_exact(6)
+                    .map(|b| {
+                        let f = |i: usize| f64::from_bits(b[i]);
+                        Group {
+                            start: 0,
+                            end: 0,
+                            centre: [f(0), f(1), f(2)],
+                            extent: 0.0,
+                            half: [f(3), f(4), f(5)],
+                        }
+                    })
+                    .collect();
+                let tree = ScatterTree::build(&theirs, &[]);
+                let mut sent = vec![false; pos.len()];
+                for &i in &self.send[rank] {
+                    sent[i] = true;
+                }
+                (0..pos.len())
+                    .into_par_iter()
+                    .filter(|&i| {
+                        !sent[i] && tree.any_within(bnd, pos[i], h[i] * (1.0 + REQUEST_SLACK))
+                    })
+                    .collect()
+            })
+            .collect();
+        self.add(comm, sim_box, store, fresh)
+    }
+
+    /// Sends `fresh[r]` (indices into this rank's particles, ascending, not
+    /// sent before) to each rank r as ghosts, receives theirs, and returns
+    /// the store with every rank's ghosts merged in key order.
+    fn add(
+        &mut self,
+        comm: &Comm,
+        sim_box: &SimBox,
+        store: Particles,
+        fresh: Vec<Vec<usize>>,
+    ) -> Particles {
+        let p = comm.size();
+        let me = comm.rank();
         let mut out_ghosts = vec![Vec::new(); p];
         for (rank, idx) in fresh.iter().enumerate() {
             out_ghosts[rank].reserve(idx.len() * GHOST_WORDS);

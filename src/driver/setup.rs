@@ -8,7 +8,7 @@ use crate::io::ic::read_ic_slab;
 use crate::math::wrap_into_box;
 use crate::neighbours::{extremes, SimBox};
 use crate::particles::{check_fields, Particles};
-use crate::problems::{generate, BoundaryKind, Generator};
+use crate::problems::{generate, BoundaryKind, GasContext, Generator};
 use crate::scene::RunPlan;
 
 /// This rank's particles and the global box.
@@ -76,7 +76,12 @@ fn build(plan: &RunPlan, rank: usize, ranks: usize) -> Result<InitialState, Stri
         };
         (f.parts, sim_box)
     } else {
-        let (p, b) = generate(ic, plan.n_particles)?;
+        let gas = GasContext {
+            gamma: plan.gamma(),
+            n_neighbours: plan.n_neighbours,
+            kernel: plan.loaded.scene.sph.kernel,
+        };
+        let (p, b) = generate(ic, plan.n_particles, &gas)?;
         check_fields(&p)?;
         (p.select(&slab(p.len(), rank, ranks)), b)
     };

@@ -30,6 +30,9 @@ use std::io::IsTerminal;
 use std::marker::PhantomData;
 use std::time::Instant;
 
+#[path = "hydro_stages.rs"]
+mod hydro_stages;
+
 /// A particle's halo first reaches this factor times its starting H: room
 /// for the solve's near lists (1.1 H) and for H to grow by a quarter
 /// before the halo must be widened.
@@ -74,12 +77,26 @@ pub struct Simulation<'a, K: Kernel, B: Boundary> {
     groups: Vec<Group>,
     /// The most loaded rank's work over the mean, last step.
     imbalance: f64,
+    /// |∇×v| of this rank's particles (hydrodynamics), for the Balsara
+    /// switch.
+    curl: Vec<f64>,
     /// Per-step timers, and their sum over the run.
     timers: Timers,
     total: Timers,
     time: f64,
     step: u64,
     _kernel: PhantomData<K>,
+}
+
+/// What [`Simulation::compute`] found, on this rank.
+#[derive(Debug, Clone, Copy)]
+struct Computed {
+    density: DensityReport,
+    pou: PouStats,
+    /// Kernel evaluations of every loop.
+    work: u64,
+    /// The step the force criteria allow (infinite without forces).
+    dt_wanted: f64,
 }
 
 /// The decomposition's figures of one step, on this rank.
@@ -104,6 +121,10 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             timers.add(s.name(), 0.0);
         }
         let n = init.parts.len();
+        let mut init = init;
+        if let Some(h) = &plan.hydro {
+            init.parts.alpha.fill(h.viscosity.alpha_start());
+        }
         Simulation {
             plan,
             comm,
@@ -115,6 +136,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             split: KeySplit::whole(comm.size()),
             groups: Vec::new(),
             imbalance: f64::INFINITY,
+            curl: Vec::new(),
             total: timers.clone(),
             timers,
             time: 0.0,
@@ -131,30 +153,60 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
 
     /// Runs the initial state and then every step to `time.end`.
     pub fn run(mut self) -> Result<RunSummary, String> {
-        let time = &self.plan.loaded.scene.time;
+        let scene = &self.plan.loaded.scene;
+        let (time, output) = (&scene.time, &scene.output);
+        let hydro = self.plan.hydro.is_some();
         // Created with the first output, so that a run refused in its
         // first step leaves nothing behind.
         let mut csv: Option<DiagnosticsCsv> = None;
-        let mut summary = self.state(&mut csv, 0.0, Some(0))?;
+        let t_step = Instant::now();
+        let mut traffic = self.traffic();
+        let mut c = self.compute(&mut traffic)?;
+        let mut summary = self.report(&mut csv, 0.0, &c, Some(0), t_step, traffic)?;
         let mut snapshot = 1;
         loop {
-            let dt = time.next_dt(self.time);
+            let stop = output.next_snapshot_after(self.time).min(time.end);
+            let dt = time.next_dt(self.time, c.dt_wanted, stop);
             if dt <= 0.0 {
                 break;
             }
             self.flush_timers();
+            let t_step = Instant::now();
+            let mut traffic = self.traffic();
             let t = Instant::now();
-            self.drift(dt);
+            if hydro {
+                self.kick_and_drift(dt);
+            } else {
+                self.drift(dt);
+            }
             self.timers.add("drift", t.elapsed().as_secs_f64());
             self.step += 1;
-            let last = time.next_dt(self.time) <= 0.0;
-            summary = self.state(&mut csv, dt, last.then_some(snapshot))?;
-            snapshot += last as usize;
+            c = self.compute(&mut traffic)?;
+            if hydro {
+                let t = Instant::now();
+                self.closing_kick(dt);
+                self.timers.add("kick", t.elapsed().as_secs_f64());
+                let r = self.check_finite();
+                if self.comm.all_ok(r.clone()).is_err() {
+                    return Err(self.emergency(r));
+                }
+            }
+            let at_output = self.time >= stop * (1.0 - 1e-12);
+            let index = at_output.then_some(snapshot);
+            summary = self.report(&mut csv, dt, &c, index, t_step, traffic)?;
+            snapshot += at_output as usize;
         }
         self.flush_timers();
         summary.steps = self.step;
         summary.timers = self.total;
         Ok(summary)
+    }
+
+    fn traffic(&self) -> Traffic {
+        Traffic {
+            bytes_before: self.comm.bytes_sent(),
+            ..Traffic::default()
+        }
     }
 
     /// Adds the step's timers to the run's, and zeroes them.
@@ -165,44 +217,71 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         self.timers.reset();
     }
 
-    /// Domain, halo and density, partition of unity, snapshot `snapshot`
-    /// when given, and the diagnostics of the current positions.
-    fn state(
-        &mut self,
-        csv: &mut Option<DiagnosticsCsv>,
-        dt: f64,
-        snapshot: Option<usize>,
-    ) -> Result<RunSummary, String> {
-        let t_step = Instant::now();
-        let mut traffic = Traffic {
-            bytes_before: self.comm.bytes_sent(),
-            ..Traffic::default()
-        };
+    /// The state at the current positions: domain, halo and density, and
+    /// with hydrodynamics the equation of state, the scatter halo, the
+    /// velocity gradients and the forces; the partition of unity always.
+    fn compute(&mut self, traffic: &mut Traffic) -> Result<Computed, String> {
         let t = Instant::now();
-        let r = self.domain(&mut traffic);
+        let r = self.domain(traffic);
         self.comm.all_ok(r)?;
         self.timers.add("domain", t.elapsed().as_secs_f64());
 
         let t = Instant::now();
-        let (density, tree) = self.density(&mut traffic)?;
+        let (density, tree) = self.density(traffic)?;
         // The halo's share is timed apart.
         let halo_time = self.timers.get("halo") + self.timers.get("tree");
         self.timers
             .add("density", t.elapsed().as_secs_f64() - halo_time);
-
+        let Some(hydro) = self.plan.hydro.as_ref() else {
+            let t = Instant::now();
+            let (pou, pou_pairs) = self.partition_of_unity::<false>(&tree);
+            self.timers.add("pou", t.elapsed().as_secs_f64());
+            return Ok(Computed {
+                density,
+                pou,
+                work: density.pair_interactions + pou_pairs,
+                dt_wanted: f64::INFINITY,
+            });
+        };
         let t = Instant::now();
-        let (pou, pou_pairs) = self.partition_of_unity(&tree);
+        self.equation_of_state(&hydro.eos);
+        self.timers.add("eos", t.elapsed().as_secs_f64());
         drop(tree);
+        let (tree, scatter) = self.scatter_halo();
+        let t = Instant::now();
+        let (pou, pou_pairs) = self.partition_of_unity::<true>(&tree);
+        drop(tree);
+        self.viscosity_switch(&hydro.viscosity);
         self.timers.add("pou", t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        let (force_pairs, dt_wanted) = self.forces(&scatter, &hydro.viscosity);
+        self.timers.add("force", t.elapsed().as_secs_f64());
+        Ok(Computed {
+            density,
+            pou,
+            work: density.pair_interactions + pou_pairs + force_pairs,
+            dt_wanted,
+        })
+    }
 
+    /// Diagnostics of the state after a step of `dt` (the work of
+    /// [`compute`](Self::compute)), and snapshot `snapshot` when given.
+    fn report(
+        &mut self,
+        csv: &mut Option<DiagnosticsCsv>,
+        dt: f64,
+        c: &Computed,
+        snapshot: Option<usize>,
+        t_step: Instant,
+        traffic: Traffic,
+    ) -> Result<RunSummary, String> {
         let own = self.halo.local.clone();
         let cons = conserved(self.comm, &self.parts, own);
         // This rank's work: every kernel evaluation, also those of groups
         // that outgrew the halo and were solved again.
-        let local_work = density.pair_interactions + pou_pairs;
-        let pair_interactions = self.comm.sum_u64(local_work);
+        let pair_interactions = self.comm.sum_u64(c.work);
         let mean_work = pair_interactions as f64 / self.comm.size() as f64;
-        self.imbalance = self.comm.max_u64(local_work) as f64 / mean_work.max(1.0);
+        self.imbalance = self.comm.max_u64(c.work) as f64 / mean_work.max(1.0);
         let work = Work {
             pair_interactions,
             imbalance: self.imbalance,
@@ -215,20 +294,14 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         };
         if let Some(index) = snapshot {
             let t = Instant::now();
-            let dir = &self.opts.out_dir;
-            let made = match self.comm.is_root() {
-                true => std::fs::create_dir_all(dir)
-                    .map_err(|e| format!("cannot create output folder {}: {e}", dir.display())),
-                false => Ok(()),
-            };
-            self.comm.all_ok(made)?;
+            self.make_out_dir()?;
             self.snapshot(index)?;
             self.timers.add("io", t.elapsed().as_secs_f64());
         }
         let every = self.plan.loaded.scene.output.diagnostics_every;
         if self.step.is_multiple_of(every) {
             if self.comm.is_root() {
-                let mut row = diagnostics_row(self.step, self.time, dt, &cons, &pou, &work);
+                let mut row = diagnostics_row(self.step, self.time, dt, &cons, &c.pou, &work);
                 for (stage, s) in self.timers.stages() {
                     row.push((format!("wall_{stage}"), *s));
                 }
@@ -246,13 +319,24 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         }
         Ok(RunSummary {
             conserved: cons,
-            pou,
-            density: global_report(self.comm, &density),
+            pou: c.pou,
+            density: global_report(self.comm, &c.density),
             pair_interactions,
             work,
             steps: self.step,
             timers: Timers::default(),
         })
+    }
+
+    /// Creates the output folder (rank 0), agreed by every rank.
+    fn make_out_dir(&self) -> Result<(), String> {
+        let dir = &self.opts.out_dir;
+        let made = match self.comm.is_root() {
+            true => std::fs::create_dir_all(dir)
+                .map_err(|e| format!("cannot create output folder {}: {e}", dir.display())),
+            false => Ok(()),
+        };
+        self.comm.all_ok(made)
     }
 
     /// Keys over the global box; new key ranges when the last step's work
@@ -427,8 +511,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         pending: &[usize],
         local_tree: &NeighbourTree,
     ) -> NeighbourTree {
-        let size = self.plan.loaded.scene.sph.group_size;
-        let groups: Vec<Group> = pending.iter().map(|&k| self.groups[k]).collect();
+                let groups: Vec<Group> = pending.iter().map(|&k| self.groups[k]).collect();
         let t = Instant::now();
         let store = std::mem::take(&mut self.parts);
         self.parts = self.halo.widen(
@@ -442,15 +525,20 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         );
         self.timers.add("halo", t.elapsed().as_secs_f64());
         let t = Instant::now();
-        // Groups over the whole store in index order: the ghosts' runs are
-        // cut like the rank's own.
+        let tree = NeighbourTree::build(&self.store_groups(), &self.sim_box);
+        self.timers.add("tree", t.elapsed().as_secs_f64());
+        tree
+    }
+
+    /// Groups over the whole store in index order: the ghosts' runs are
+    /// cut like the rank's own.
+    fn store_groups(&self) -> Vec<Group> {
+        let size = self.plan.loaded.scene.sph.group_size;
         let own = self.halo.local.clone();
         let mut all = self.ghost_groups(0..own.start, size);
         all.extend(self.groups.iter().map(|g| shifted(g, own.start)));
         all.extend(self.ghost_groups(own.end..self.parts.len(), size));
-        let tree = NeighbourTree::build(&all, &self.sim_box);
-        self.timers.add("tree", t.elapsed().as_secs_f64());
-        tree
+        all
     }
 
     /// Groups of the ghosts in `range` of the store.
@@ -463,14 +551,18 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             .collect()
     }
 
-    /// M0, G and M1 of this rank's particles.
-    fn partition_of_unity(&mut self, tree: &NeighbourTree) -> (PouStats, u64) {
+    /// M0, G and M1 of this rank's particles; with `VEL` also ∇·v (in
+    /// `div_v`) and |∇×v| (kept for the viscosity switch).
+    fn partition_of_unity<const VEL: bool>(&mut self, tree: &NeighbourTree) -> (PouStats, u64) {
         let shift = self.halo.local.start;
         let groups: Vec<Group> = self.groups.iter().map(|g| shifted(g, shift)).collect();
         let bar = self.stage_bar("partition of unity");
         let (moments, pairs) =
-            partition_of_unity::<K, B>(&self.bnd, &mut self.parts, &groups, tree, &bar);
+            partition_of_unity::<K, B, VEL>(&self.bnd, &mut self.parts, &groups, tree, &bar);
         bar.finish_and_clear();
+        if VEL {
+            self.curl = moments.iter().map(|m| m.curl_sum).collect();
+        }
         (pou_stats(self.comm, &moments), pairs)
     }
 

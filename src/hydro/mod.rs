@@ -3,5 +3,6 @@
 //! and weights in, sums out; no MPI, no allocation in the inner loops.
 
 pub mod density;
+pub mod force;
 pub mod params;
 pub mod partition_of_unity;

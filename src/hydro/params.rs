@@ -63,3 +63,26 @@ impl SphParams {
         Ok(())
     }
 }
+
+/// How the thermal energy is evolved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Formulation {
+    /// The specific internal energy u, with du/dt from the P dV work and
+    /// the dissipation terms (Springel & Hernquist 2002, eq. 8 in u form;
+    /// Price 2012, §3.5). Chosen over entropy A = P/ρ^γ because the same
+    /// variable serves every equation of state (a barotropic gas has no
+    /// entropy equation, its u is the compression energy), and the
+    /// conductivity term acts on u directly.
+    #[default]
+    InternalEnergy,
+}
+
+/// `[hydro]`: present turns hydrodynamic forces on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct HydroParams {
+    /// "internal_energy" (the only one; see [`Formulation`]).
+    #[serde(default)]
+    pub formulation: Formulation,
+}

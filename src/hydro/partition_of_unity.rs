@@ -8,6 +8,11 @@
 //! * G_a = H_a |Σ_b V_b ∇_a W_ab| — 0 when the gradient of a constant is
 //!   reproduced;
 //! * M1_a = |Σ_b V_b (x_b − x_a) W_ab| / H_a — 0 at first-order consistency.
+//!
+//! With hydrodynamics the same pass gives the velocity divergence and curl
+//! for the viscosity switches (Price 2012, eqs. 116–117, with the grad-h
+//! factor): ∇·v_a = −1/(Ω_a ρ_a) Σ_b m_b v_ab · ∇_a W_ab(H_a), and ∇×v_a
+//! likewise with v_ab × ∇_a W_ab.
 
 use crate::domain::Group;
 use crate::hydro::density::{lane_sum, select_within, PairScratch, LANES};
@@ -29,14 +34,21 @@ pub struct Moments {
     pub m1: f64,
     /// Kernel evaluations inside the support.
     pub count: u32,
+    /// Σ_b m_b f'(q)/q v_ab · (x_b − x_a), in units of σ/H⁵ from
+    /// [`moments`]; ∇·v after [`partition_of_unity`] with velocities.
+    pub div_sum: f64,
+    /// |Σ_b m_b f'(q)/q v_ab × (x_b − x_a)|, in units of σ/H⁵ from
+    /// [`moments`]; |∇×v| after [`partition_of_unity`] with velocities.
+    pub curl_sum: f64,
 }
 
 /// The moments of a particle at `xa` with support `h` over candidates whose
 /// weights are volumes m_b / ρ_b.
 #[inline(always)]
-pub fn moments<K: Kernel, B: Boundary>(
+pub fn moments<K: Kernel, B: Boundary, const VEL: bool>(
     bnd: &B,
     xa: Vec3,
+    va: Vec3,
     h: f64,
     c: &Candidates,
     scratch: &mut PairScratch,
@@ -52,11 +64,25 @@ pub fn moments<K: Kernel, B: Boundary>(
     let mut m0 = [0.0; LANES];
     let mut g = [[0.0; LANES]; 3];
     let mut m1 = [[0.0; LANES]; 3];
+    let mut div = [0.0; LANES];
+    let mut curl = [[0.0; LANES]; 3];
+    let slots = scratch.slots();
     let chunks = k / LANES;
     let mut term = |l: usize, j: usize| {
         let q = (r2s[j] * inv_h2).sqrt().min(1.0);
+        let dfq = K::df_over_q(q);
         let f = ws[j] * K::f(q);
-        let df = ws[j] * K::df_over_q(q);
+        let df = ws[j] * dfq;
+        if VEL {
+            let s = slots[j] as usize;
+            let [vx, vy, vz, mb] = &c.vel_mass;
+            let (ux, uy, uz) = (va[0] - vx[s], va[1] - vy[s], va[2] - vz[s]);
+            let md = mb[s] * dfq;
+            div[l] += md * (ux * dx[j] + uy * dy[j] + uz * dz[j]);
+            curl[0][l] += md * (uy * dz[j] - uz * dy[j]);
+            curl[1][l] += md * (uz * dx[j] - ux * dz[j]);
+            curl[2][l] += md * (ux * dy[j] - uy * dx[j]);
+        }
         m0[l] += f;
         g[0][l] -= df * dx[j];
         g[1][l] -= df * dy[j];
@@ -82,12 +108,14 @@ pub fn moments<K: Kernel, B: Boundary>(
         grad: sigma_h3 / h * norm(grad),
         m1: sigma_h3 / h * norm(first),
         count: k as u32,
+        div_sum: lane_sum(div),
+        curl_sum: norm([lane_sum(curl[0]), lane_sum(curl[1]), lane_sum(curl[2])]),
     }
 }
 
 /// The moments of one group's members, from one shared query.
 #[inline(always)]
-fn group_moments<K: Kernel, B: Boundary>(
+fn group_moments<K: Kernel, B: Boundary, const VEL: bool>(
     bnd: &B,
     p: &Particles,
     volume: &[f64],
@@ -98,13 +126,16 @@ fn group_moments<K: Kernel, B: Boundary>(
 ) -> Vec<Moments> {
     let h_max = p.h[g.range()].iter().copied().fold(0.0, f64::max);
     cand.gather(tree, g.centre, g.extent + h_max, &p.pos, volume);
+    if VEL {
+        cand.fill_velocities(&p.vel, &p.mass);
+    }
     g.range()
         .map(|i| {
-            let (x, h) = (p.pos[i], p.h[i]);
+            let (x, v, h) = (p.pos[i], p.vel[i], p.h[i]);
             if bnd.contains_ball(x, h) {
-                moments::<K, Open>(&Open, x, h, cand, scratch)
+                moments::<K, Open, VEL>(&Open, x, v, h, cand, scratch)
             } else {
-                moments::<K, B>(bnd, x, h, cand, scratch)
+                moments::<K, B, VEL>(bnd, x, v, h, cand, scratch)
             }
         })
         .collect()
@@ -112,9 +143,10 @@ fn group_moments<K: Kernel, B: Boundary>(
 
 /// The moments of the members of `groups` (in group order), with M0 also
 /// stored in `parts.m0` and the kernel evaluations added to `parts.work`;
-/// needs final H and ρ of all particles. Returns the kernel evaluations
-/// done too.
-pub fn partition_of_unity<K: Kernel, B: Boundary>(
+/// needs final H and ρ of all particles. With `VEL`, also ∇·v (stored in
+/// `parts.div_v`) and |∇×v| (returned in the moments' `curl_sum`, converted);
+/// needs Ω and the velocities then. Returns the kernel evaluations done too.
+pub fn partition_of_unity<K: Kernel, B: Boundary, const VEL: bool>(
     bnd: &B,
     parts: &mut Particles,
     groups: &[Group],
@@ -131,17 +163,25 @@ pub fn partition_of_unity<K: Kernel, B: Boundary>(
                 // Compiled for AVX2 when the CPU has it (no FMA: same bits).
                 let m = crate::simd::best(
                     #[inline(always)]
-                    || group_moments::<K, B>(bnd, p, &volume, g, tree, cand, scratch),
+                    || group_moments::<K, B, VEL>(bnd, p, &volume, g, tree, cand, scratch),
                 );
                 progress.advance(g.range().len() as u64);
                 m
             },
         )
         .collect();
-    for (g, m) in groups.iter().zip(&per_group) {
-        for (i, mi) in g.range().zip(m) {
+    let mut per_group = per_group;
+    for (g, m) in groups.iter().zip(per_group.iter_mut()) {
+        for (i, mi) in g.range().zip(m.iter_mut()) {
             parts.m0[i] = mi.m0;
             parts.work[i] += mi.count as u64;
+            if VEL {
+                let h = parts.h[i];
+                let scale = K::SIGMA / (h.powi(5) * parts.omega[i] * parts.rho[i]);
+                mi.div_sum *= scale;
+                mi.curl_sum *= scale;
+                parts.div_v[i] = mi.div_sum;
+            }
         }
     }
     let all: Vec<Moments> = per_group.into_iter().flatten().collect();

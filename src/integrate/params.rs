@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 /// `[time]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TimeParams {
     /// End time (code units); 0 (the default) computes the initial state
@@ -15,11 +15,37 @@ pub struct TimeParams {
     /// `end > 0`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_dt: Option<f64>,
+    /// Courant factor C of the global step with forces:
+    /// dt = min_a C H_a / v_sig,a (H the support radius, so C = 0.15 is
+    /// about 0.3 in units of h = H/2), also bounding sqrt(H_a / |a_a|) and
+    /// u_a / |du_a/dt| (default 0.15).
+    #[serde(default = "default_courant")]
+    pub courant: f64,
+}
+
+fn default_courant() -> f64 {
+    0.15
+}
+
+impl Default for TimeParams {
+    fn default() -> Self {
+        TimeParams {
+            end: 0.0,
+            max_dt: None,
+            courant: default_courant(),
+        }
+    }
 }
 
 impl TimeParams {
-    /// Checks the values.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks the values; `forces` when a force fixes the step.
+    pub fn validate(&self, forces: bool) -> Result<(), String> {
+        if !(self.courant.is_finite() && self.courant > 0.0 && self.courant <= 1.0) {
+            return Err(format!(
+                "time.courant = {}: must lie in (0, 1] (0.15 is the default)",
+                self.courant
+            ));
+        }
         if !(self.end.is_finite() && self.end >= 0.0) {
             return Err(format!(
                 "time.end = {}: must be a finite time ≥ 0 (code units)",
@@ -30,7 +56,7 @@ impl TimeParams {
             Some(dt) if !(dt.is_finite() && dt > 0.0) => Err(format!(
                 "time.max_dt = {dt}: must be a positive time (code units)"
             )),
-            None if self.end > 0.0 => Err(format!(
+            None if self.end > 0.0 && !forces => Err(format!(
                 "time.end = {} needs time.max_dt: without forces there is no time-step \
                  criterion, and every step is max_dt",
                 self.end
@@ -39,19 +65,20 @@ impl TimeParams {
         }
     }
 
-    /// The next step from `time`: `max_dt`, or what is left to `end` when
-    /// that is less (or only a rounding error more); 0 at the end.
-    pub fn next_dt(&self, time: f64) -> f64 {
-        let left = self.end - time;
-        match self.max_dt {
-            Some(dt) if left > 1e-12 * self.end => {
-                if left <= dt * (1.0 + 1e-9) {
-                    left
-                } else {
-                    dt
-                }
-            }
-            _ => 0.0,
+    /// The next step from `time`: `wanted` (the force criteria; infinite
+    /// without forces) capped by `max_dt`, or what is left to `stop` (the
+    /// end or the next output time) when that is less or only a rounding
+    /// error more; 0 at the end.
+    pub fn next_dt(&self, time: f64, wanted: f64, stop: f64) -> f64 {
+        if self.end - time <= 1e-12 * self.end {
+            return 0.0;
+        }
+        let dt = wanted.min(self.max_dt.unwrap_or(f64::INFINITY));
+        let left = stop.min(self.end) - time;
+        if left <= dt * (1.0 + 1e-9) {
+            left
+        } else {
+            dt
         }
     }
 }

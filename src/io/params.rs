@@ -10,6 +10,12 @@ pub struct OutputParams {
     /// row of step 0 is always written).
     #[serde(default = "default_every")]
     pub diagnostics_every: u64,
+    /// Times of snapshots besides the first and the last (code units).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub snapshot_times: Vec<f64>,
+    /// A snapshot every this much time (code units), besides those.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub snapshot_every: Option<f64>,
 }
 
 fn default_every() -> u64 {
@@ -20,6 +26,8 @@ impl Default for OutputParams {
     fn default() -> Self {
         OutputParams {
             diagnostics_every: default_every(),
+            snapshot_times: Vec::new(),
+            snapshot_every: None,
         }
     }
 }
@@ -30,6 +38,35 @@ impl OutputParams {
         if self.diagnostics_every == 0 {
             return Err("output.diagnostics_every = 0: must be ≥ 1 (steps)".into());
         }
+        if let Some(t) = self.snapshot_times.iter().find(|t| !(t.is_finite() && **t > 0.0)) {
+            return Err(format!(
+                "output.snapshot_times contains {t}: times must be positive (the first \
+                 snapshot, at the start, is always written)"
+            ));
+        }
+        if let Some(dt) = self.snapshot_every {
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(format!(
+                    "output.snapshot_every = {dt}: must be a positive time"
+                ));
+            }
+        }
         Ok(())
+    }
+
+    /// The first output time after `time` (infinite when none).
+    pub fn next_snapshot_after(&self, time: f64) -> f64 {
+        let eps = 1e-12 * time.abs().max(1e-300);
+        let listed = self
+            .snapshot_times
+            .iter()
+            .copied()
+            .filter(|&t| t > time + eps)
+            .fold(f64::INFINITY, f64::min);
+        let every = self.snapshot_every.map_or(f64::INFINITY, |dt| {
+            let k = ((time + eps) / dt).floor() + 1.0;
+            k * dt
+        });
+        listed.min(every)
     }
 }

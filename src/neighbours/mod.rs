@@ -5,6 +5,7 @@
 mod boundary;
 mod candidates;
 mod params;
+mod scatter;
 mod tree;
 
 #[cfg(test)]
@@ -13,4 +14,5 @@ mod tests;
 pub use boundary::{extremes, Boundary, Open, Periodic, SimBox};
 pub use candidates::Candidates;
 pub use params::{default_n, NeighbourParams, Scaling};
+pub use scatter::ScatterTree;
 pub use tree::{NeighbourTree, Segment};

@@ -41,6 +41,22 @@ pub struct Particles {
     /// Kernel evaluations this particle's loops did in the last step: the
     /// weight of the work-balanced decomposition.
     pub work: Vec<u64>,
+    /// Hydrodynamic acceleration of the last force evaluation.
+    pub acc: Vec<Vec3>,
+    /// du/dt of the last force evaluation.
+    pub du_dt: Vec<f64>,
+    /// Velocity at the half step (kick–drift–kick), between drift and kick.
+    pub vel_half: Vec<Vec3>,
+    /// Internal energy at the half step.
+    pub u_half: Vec<f64>,
+    /// Artificial-viscosity coefficient α.
+    pub alpha: Vec<f64>,
+    /// Sound speed.
+    pub sound_speed: Vec<f64>,
+    /// Balsara (1995) switch f = |∇·v| / (|∇·v| + |∇×v| + ε c/H).
+    pub balsara: Vec<f64>,
+    /// ∇·v.
+    pub div_v: Vec<f64>,
 }
 
 impl Particles {
@@ -72,6 +88,14 @@ impl Particles {
             neighbours: vec![0; n],
             m0: vec![0.0; n],
             work: vec![0; n],
+            acc: vec![[0.0; 3]; n],
+            du_dt: vec![0.0; n],
+            vel_half: vec![[0.0; 3]; n],
+            u_half: vec![0.0; n],
+            alpha: vec![0.0; n],
+            sound_speed: vec![0.0; n],
+            balsara: vec![1.0; n],
+            div_v: vec![0.0; n],
         }
     }
 

@@ -9,7 +9,7 @@
 use super::Particles;
 
 /// Words per migrating particle.
-pub const RECORD_WORDS: usize = 17;
+pub const RECORD_WORDS: usize = 29;
 
 /// Words per ghost.
 pub const GHOST_WORDS: usize = 6;
@@ -33,6 +33,14 @@ impl Particles {
             neighbours: take(&self.neighbours, idx),
             m0: take(&self.m0, idx),
             work: take(&self.work, idx),
+            acc: take(&self.acc, idx),
+            du_dt: take(&self.du_dt, idx),
+            vel_half: take(&self.vel_half, idx),
+            u_half: take(&self.u_half, idx),
+            alpha: take(&self.alpha, idx),
+            sound_speed: take(&self.sound_speed, idx),
+            balsara: take(&self.balsara, idx),
+            div_v: take(&self.div_v, idx),
         }
     }
 
@@ -50,6 +58,14 @@ impl Particles {
         self.neighbours.extend_from_slice(&o.neighbours);
         self.m0.extend_from_slice(&o.m0);
         self.work.extend_from_slice(&o.work);
+        self.acc.extend_from_slice(&o.acc);
+        self.du_dt.extend_from_slice(&o.du_dt);
+        self.vel_half.extend_from_slice(&o.vel_half);
+        self.u_half.extend_from_slice(&o.u_half);
+        self.alpha.extend_from_slice(&o.alpha);
+        self.sound_speed.extend_from_slice(&o.sound_speed);
+        self.balsara.extend_from_slice(&o.balsara);
+        self.div_v.extend_from_slice(&o.div_v);
     }
 
     /// Appends particle `i` as a full record.
@@ -73,6 +89,22 @@ impl Particles {
             self.neighbours[i] as u64,
             self.m0[i].to_bits(),
             self.work[i],
+        ]);
+        let b = f64::to_bits;
+        let ([ax, ay, az], [hx, hy, hz]) = (self.acc[i], self.vel_half[i]);
+        out.extend_from_slice(&[
+            b(ax),
+            b(ay),
+            b(az),
+            b(self.du_dt[i]),
+            b(hx),
+            b(hy),
+            b(hz),
+            b(self.u_half[i]),
+            b(self.alpha[i]),
+            b(self.sound_speed[i]),
+            b(self.balsara[i]),
+            b(self.div_v[i]),
             0,
         ]);
     }
@@ -93,6 +125,14 @@ impl Particles {
             self.neighbours.push(r[13] as u32);
             self.m0.push(f(r[14]));
             self.work.push(r[15]);
+            self.acc.push([f(r[16]), f(r[17]), f(r[18])]);
+            self.du_dt.push(f(r[19]));
+            self.vel_half.push([f(r[20]), f(r[21]), f(r[22])]);
+            self.u_half.push(f(r[23]));
+            self.alpha.push(f(r[24]));
+            self.sound_speed.push(f(r[25]));
+            self.balsara.push(f(r[26]));
+            self.div_v.push(f(r[27]));
         }
     }
 
@@ -126,6 +166,14 @@ impl Particles {
             self.neighbours.push(0);
             self.m0.push(0.0);
             self.work.push(0);
+            self.acc.push([0.0; 3]);
+            self.du_dt.push(0.0);
+            self.vel_half.push([0.0; 3]);
+            self.u_half.push(0.0);
+            self.alpha.push(0.0);
+            self.sound_speed.push(0.0);
+            self.balsara.push(1.0);
+            self.div_v.push(0.0);
         }
     }
 }
@@ -150,6 +198,14 @@ mod tests {
         p.neighbours = vec![100, 200];
         p.m0 = vec![0.99, 1.01];
         p.work = vec![12345, 67890];
+        p.acc = vec![[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]];
+        p.du_dt = vec![-1.0, 1.0];
+        p.vel_half = vec![[7.0, 8.0, 9.0], [1.5, 2.5, 3.5]];
+        p.u_half = vec![0.1, 0.2];
+        p.alpha = vec![0.5, 1.0];
+        p.sound_speed = vec![3.0, 4.0];
+        p.balsara = vec![0.25, 0.75];
+        p.div_v = vec![-2.0, 2.0];
         let mut words = Vec::new();
         p.pack_record(1, &mut words);
         p.pack_record(0, &mut words);

@@ -17,6 +17,24 @@ pub enum Generator {
     Plummer,
     /// An HDF5 file in the snapshot layout (`file`).
     File,
+    /// A shock tube: two cubic lattices of equal-mass particles, the `left`
+    /// state on 0 ≤ x < Lx/2 and the `right` one on Lx/2 ≤ x < Lx (in a
+    /// periodic box a mirrored tube sits at the edge).
+    ShockTube,
+    /// A Sedov–Taylor blast: a cubic lattice of density `density` and
+    /// pressure `ambient_pressure`, with `blast_energy` deposited with
+    /// kernel weights on the particles nearest the box centre.
+    Sedov,
+}
+
+/// One side of a shock tube.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TubeState {
+    /// Density.
+    pub density: f64,
+    /// Pressure.
+    pub pressure: f64,
 }
 
 /// Periodic or open boundaries.
@@ -67,7 +85,8 @@ impl BoxSize {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct IcParams {
-    /// "random", "lattice", "halton", "plummer" or "file".
+    /// "random", "lattice", "halton", "plummer", "shock_tube", "sedov" or
+    /// "file".
     pub generator: Generator,
     /// Number of particles (generators: required; file ICs: if given, must
     /// match the file).
@@ -96,6 +115,18 @@ pub struct IcParams {
     /// Specific internal energy of generated particles (default 0).
     #[serde(default)]
     pub internal_energy: f64,
+    /// `shock_tube`: the state on the left half.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub left: Option<TubeState>,
+    /// `shock_tube`: the state on the right half.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub right: Option<TubeState>,
+    /// `sedov`: the blast energy (code units).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub blast_energy: Option<f64>,
+    /// `sedov`: the pressure of the ambient gas (code units).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ambient_pressure: Option<f64>,
 }
 
 fn default_seed() -> u64 {
@@ -165,6 +196,58 @@ impl IcParams {
             ));
         }
         self.box_size.unwrap_or_default().edges()?;
+        let need = |ok: bool, key: &str, what: &str| {
+            if ok {
+                Ok(())
+            } else {
+                Err(format!(
+                    "initial_conditions.{key}: {what} (generator = \"{}\")",
+                    serde_plain(self.generator)
+                ))
+            }
+        };
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        match self.generator {
+            Generator::ShockTube => {
+                for (key, st) in [("left", self.left), ("right", self.right)] {
+                    need(
+                        st.is_some_and(|s| positive(s.density) && positive(s.pressure)),
+                        key,
+                        "needs { density = …, pressure = … }, both positive",
+                    )?;
+                }
+            }
+            Generator::Sedov => {
+                need(
+                    self.blast_energy.is_some_and(positive),
+                    "blast_energy",
+                    "needs a positive blast energy",
+                )?;
+                need(
+                    self.ambient_pressure.is_some_and(positive),
+                    "ambient_pressure",
+                    "needs a positive ambient pressure",
+                )?;
+            }
+            _ => {}
+        }
+        for (key, set) in [
+            ("left", self.left.is_some()),
+            ("right", self.right.is_some()),
+            ("blast_energy", self.blast_energy.is_some()),
+            ("ambient_pressure", self.ambient_pressure.is_some()),
+        ] {
+            let mine = match key {
+                "left" | "right" => Generator::ShockTube,
+                _ => Generator::Sedov,
+            };
+            if set && self.generator != mine {
+                return Err(format!(
+                    "initial_conditions.{key} is only read with generator = \"{}\"",
+                    serde_plain(mine)
+                ));
+            }
+        }
         Ok(())
     }
 }
@@ -176,5 +259,7 @@ fn serde_plain(g: Generator) -> &'static str {
         Generator::Halton => "halton",
         Generator::Plummer => "plummer",
         Generator::File => "file",
+        Generator::ShockTube => "shock_tube",
+        Generator::Sedov => "sedov",
     }
 }

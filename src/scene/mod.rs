@@ -11,10 +11,12 @@ mod plan;
 
 pub use locate::key_line;
 pub use overrides::{apply_override, parse_override};
-pub use plan::{resolve_plan, RunPlan, Stage};
+pub use plan::{resolve_plan, HydroPlan, RunPlan, Stage};
 
 use crate::domain::DomainParams;
-use crate::hydro::params::SphParams;
+use crate::eos::EosParams;
+use crate::hydro::force::ViscosityParams;
+use crate::hydro::params::{HydroParams, SphParams};
 use crate::integrate::TimeParams;
 use crate::io::OutputParams;
 use crate::problems::IcParams;
@@ -49,6 +51,15 @@ pub struct Scene {
     /// `[sph]`.
     #[serde(default)]
     pub sph: SphParams,
+    /// `[hydro]`: hydrodynamic forces (absent: off).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hydro: Option<HydroParams>,
+    /// `[eos]` (with `[hydro]`; absent: ideal gas, γ = 5/3).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eos: Option<EosParams>,
+    /// `[viscosity]` (with `[hydro]`; absent: no artificial viscosity).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub viscosity: Option<ViscosityParams>,
     /// `[domain]`.
     #[serde(default)]
     pub domain: DomainParams,

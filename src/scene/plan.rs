@@ -3,6 +3,8 @@
 //! and at the start of a run.
 
 use super::LoadedScene;
+use crate::eos::Eos;
+use crate::hydro::force::ViscosityParams;
 use crate::io::{flatten_params, ParamValue};
 use crate::neighbours::SimBox;
 use crate::problems::Generator;
@@ -26,6 +28,12 @@ pub enum Stage {
     Density,
     /// The partition-of-unity pass (density-only scenes).
     PartitionOfUnity,
+    /// Equation of state: pressures and sound speeds.
+    Eos,
+    /// Hydrodynamic forces (pressure, viscosity, conduction).
+    Force,
+    /// The kicks of the kick–drift–kick leapfrog, and the time step.
+    Kick,
     /// Snapshots and diagnostics.
     Io,
 }
@@ -40,6 +48,9 @@ impl Stage {
             Stage::Tree => "tree",
             Stage::Density => "density",
             Stage::PartitionOfUnity => "pou",
+            Stage::Eos => "eos",
+            Stage::Force => "force",
+            Stage::Kick => "kick",
             Stage::Io => "io",
         }
     }
@@ -47,7 +58,7 @@ impl Stage {
     /// What the stage does, for the pipeline listing.
     pub fn describe(self) -> &'static str {
         match self {
-            Stage::Drift => "x ← x + v dt (no forces yet), wrapped into a periodic box",
+            Stage::Drift => "x ← x + v dt, wrapped into a periodic box",
             Stage::Domain => {
                 "Hilbert keys, work-balanced key ranges, migration, key order, compact groups"
             }
@@ -57,6 +68,11 @@ impl Stage {
             Stage::Tree => "k-d tree (kiddo) over the groups' centres, periodic images",
             Stage::Density => "per-particle h solve (Newton–bisection) and density by summation",
             Stage::PartitionOfUnity => "M0, its gradient G and first moment M1 per particle",
+            Stage::Eos => "pressure and sound speed per particle; ghosts refreshed",
+            Stage::Force => {
+                "pressure (grad-h) + viscosity (+ conduction) over r < max(H_a, H_b), du/dt"
+            }
+            Stage::Kick => "kick–drift–kick half kicks, the Courant step",
             Stage::Io => "HDF5 snapshot and diagnostics.csv row",
         }
     }
@@ -81,6 +97,25 @@ pub struct RunPlan {
     pub pipeline: Vec<Stage>,
     /// The resolved scene as dotted keys (`/Parameters`).
     pub params: Vec<(String, ParamValue)>,
+    /// Hydrodynamics, when `[hydro]` is present.
+    pub hydro: Option<HydroPlan>,
+}
+
+/// The hydrodynamics of a run.
+#[derive(Debug, Clone)]
+pub struct HydroPlan {
+    /// The equation of state.
+    pub eos: Eos,
+    /// Artificial viscosity and conductivity (α = 0 when `[viscosity]` is
+    /// absent).
+    pub viscosity: ViscosityParams,
+}
+
+impl RunPlan {
+    /// The adiabatic index generators use to turn pressures into u.
+    pub fn gamma(&self) -> f64 {
+        self.loaded.scene.eos.as_ref().map_or(5.0 / 3.0, |e| e.gamma)
+    }
 }
 
 /// Locates a message that starts with a dotted key.
@@ -102,7 +137,35 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
     s.sph.validate().map_err(loc)?;
     s.output.validate().map_err(loc)?;
     s.domain.validate().map_err(loc)?;
-    s.time.validate().map_err(loc)?;
+    let hydro = match &s.hydro {
+        Some(_) => {
+            let eos = s.eos.clone().unwrap_or_default().resolve().map_err(loc)?;
+            let viscosity = match &s.viscosity {
+                Some(v) => {
+                    v.validate().map_err(loc)?;
+                    v.clone()
+                }
+                None => ViscosityParams {
+                    alpha: 0.0,
+                    alpha_min: 0.0,
+                    ..ViscosityParams::default()
+                },
+            };
+            Some(HydroPlan { eos, viscosity })
+        }
+        None => {
+            for (key, set) in [("eos", s.eos.is_some()), ("viscosity", s.viscosity.is_some())] {
+                if set {
+                    return Err(format!(
+                        "{}: [{key}] is only read with hydrodynamics; add a [hydro] section",
+                        loaded.path.display()
+                    ));
+                }
+            }
+            None
+        }
+    };
+    s.time.validate(hydro.is_some()).map_err(loc)?;
     let ic = &s.initial_conditions;
     let ic_file = match (&ic.generator, &ic.file) {
         (Generator::File, Some(f)) => Some(find_ic_file(f, &loaded.path).map_err(loc)?),
@@ -141,17 +204,22 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
     let table = toml::Table::try_from(&resolved).map_err(|e| format!("internal: {e}"))?;
     let params = flatten_params(&table);
     let mut pipeline = vec![];
-    if s.time.end > 0.0 {
+    let stepping = s.time.end > 0.0;
+    if stepping && hydro.is_some() {
+        pipeline.push(Stage::Kick);
+    }
+    if stepping {
         pipeline.push(Stage::Drift);
     }
-    pipeline.extend([
-        Stage::Domain,
-        Stage::Halo,
-        Stage::Tree,
-        Stage::Density,
-        Stage::PartitionOfUnity,
-        Stage::Io,
-    ]);
+    pipeline.extend([Stage::Domain, Stage::Halo, Stage::Tree, Stage::Density]);
+    if hydro.is_some() {
+        pipeline.push(Stage::Eos);
+    }
+    pipeline.push(Stage::PartitionOfUnity);
+    if hydro.is_some() {
+        pipeline.push(Stage::Force);
+    }
+    pipeline.push(Stage::Io);
     Ok(RunPlan {
         name,
         units,
@@ -160,6 +228,7 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
         ic_file,
         pipeline,
         params,
+        hydro,
         loaded,
     })
 }
@@ -246,7 +315,19 @@ impl RunPlan {
             Some(dt) if time.end > 0.0 => (time.end / dt).ceil().max(1.0),
             _ => 0.0,
         };
-        if steps > 0.0 {
+        if let Some(h) = &self.hydro {
+            let _ = writeln!(
+                s,
+                "pipeline (hydrodynamics to t = {}, {:?}, {})",
+                time.end,
+                h.eos,
+                if h.eos.has_energy_equation() {
+                    "with an energy equation"
+                } else {
+                    "no energy equation"
+                }
+            );
+        } else if steps > 0.0 {
             let _ = writeln!(
                 s,
                 "pipeline (no forces: {steps:.0} step(s) of ballistic drift to t = {})",

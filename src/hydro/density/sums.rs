@@ -46,6 +46,14 @@ pub struct PairScratch {
     pub scanned: usize,
 }
 
+impl PairScratch {
+    /// The candidate slot of each near-list entry (filled when the list was
+    /// selected with displacements).
+    pub fn slots(&self) -> &[u32] {
+        &self.index[..self.len]
+    }
+}
+
 /// The sums that fix ρ(H) and its derivative, in units of σ / H³:
 /// ρ = σ/H³ · s0, and H ∂ρ/∂H = −σ/H³ · (3 s0 + s2).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

@@ -1,0 +1,242 @@
+"""Tests of the analytic reference solutions (no binary needed).
+
+- scripts/riemann_exact.py: star states against Toro (2009) table 4.2 and the
+  gamma = 5/3 Sod tube, far-field states, the rarefaction fan, and the
+  Rankine-Hugoniot conditions across the shock;
+- scripts/sedov_exact.py: xi(gamma), the strong-shock jump at r = R, energy
+  conservation of the profile, and the closed-form solution of Landau &
+  Lifshitz (section 106);
+- scripts/validate_sod.py and validate_sedov.py on synthetic snapshots whose
+  particles sit exactly on the exact solutions.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+
+import riemann_exact as rx
+import sedov_exact as sx
+import validate_sedov
+import validate_sod
+
+SOD_LEFT, SOD_RIGHT = (1.0, 0.0, 1.0), (0.125, 0.0, 0.1)
+GAMMA = 5.0 / 3.0
+
+
+# ----------------------------------------------------------------- Riemann --
+
+def test_sod_star_state_gamma_5_3():
+    p_star, u_star = rx.star_state(*SOD_LEFT, *SOD_RIGHT, GAMMA)
+    assert p_star == pytest.approx(0.2930, abs=2e-3)
+    assert u_star == pytest.approx(0.8412, abs=2e-3)
+    # the Newton root: both sides agree on u* (Toro eqs. 4.5-4.9)
+    f_l, _ = rx._f_k(p_star, SOD_LEFT[0], SOD_LEFT[2], GAMMA)
+    f_r, _ = rx._f_k(p_star, SOD_RIGHT[0], SOD_RIGHT[2], GAMMA)
+    assert SOD_LEFT[1] - f_l == pytest.approx(SOD_RIGHT[1] + f_r, abs=1e-12)
+
+
+@pytest.mark.parametrize("left, right, p_ref, u_ref", [
+    ((1.0, 0.0, 1.0), (0.125, 0.0, 0.1), 0.30313, 0.92745),  # test 1 (Sod)
+    ((1.0, 0.0, 1000.0), (1.0, 0.0, 0.01), 460.894, 19.5975),  # test 3
+    ((1.0, 0.0, 0.01), (1.0, 0.0, 100.0), 46.0950, -6.19633),  # test 4
+    ((5.99924, 19.5975, 460.894), (5.99242, -6.19633, 46.0950), 1691.64, 8.68975),  # test 5
+])
+def test_toro_table_4_2(left, right, p_ref, u_ref):
+    p_star, u_star = rx.star_state(*left, *right, 1.4)
+    assert p_star == pytest.approx(p_ref, rel=1e-4, abs=1e-4)
+    assert u_star == pytest.approx(u_ref, rel=1e-4, abs=1e-4)
+
+
+def test_vacuum_and_non_sod_configurations_are_rejected():
+    with pytest.raises(ValueError):
+        rx.star_state(1.0, -20.0, 0.4, 1.0, 20.0, 0.4, 1.4)
+    with pytest.raises(ValueError):  # mirrored Sod: shock to the left
+        rx.wave_positions(0.2, 1.0, SOD_RIGHT, SOD_LEFT, GAMMA)
+
+
+def test_far_field_states():
+    rho, u, p = rx.sample(np.array([0.0, 0.5, 1.5, 2.0]), 0.2, 1.0, SOD_LEFT, SOD_RIGHT, GAMMA)
+    np.testing.assert_array_equal(rho, [1.0, 1.0, 0.125, 0.125])
+    np.testing.assert_array_equal(u, [0.0, 0.0, 0.0, 0.0])
+    np.testing.assert_array_equal(p, [1.0, 1.0, 0.1, 0.1])
+
+
+def test_rarefaction_fan_is_monotone_and_continuous():
+    t, x0 = 0.2, 1.0
+    w = rx.wave_positions(t, x0, SOD_LEFT, SOD_RIGHT, GAMMA)
+    x = np.linspace(w["rarefaction_head"], w["rarefaction_tail"], 501)[1:-1]
+    rho, u, p = rx.sample(x, t, x0, SOD_LEFT, SOD_RIGHT, GAMMA)
+    assert np.all(np.diff(rho) < 0) and np.all(np.diff(p) < 0) and np.all(np.diff(u) > 0)
+    p_star, u_star = rx.star_state(*SOD_LEFT, *SOD_RIGHT, GAMMA)
+    rho_sl, _ = rx.star_densities(SOD_LEFT, SOD_RIGHT, GAMMA)
+    eps = 1e-9
+    edges = np.array([w["rarefaction_head"] + eps, w["rarefaction_tail"] - eps])
+    rho_e, u_e, p_e = rx.sample(edges, t, x0, SOD_LEFT, SOD_RIGHT, GAMMA)
+    np.testing.assert_allclose(rho_e, [1.0, rho_sl], atol=1e-6)
+    np.testing.assert_allclose(u_e, [0.0, u_star], atol=1e-6)
+    np.testing.assert_allclose(p_e, [1.0, p_star], atol=1e-6)
+    # the fan is isentropic: p / rho^gamma = p_L / rho_L^gamma
+    np.testing.assert_allclose(p / rho ** GAMMA, 1.0, rtol=1e-12)
+
+
+@pytest.mark.parametrize("gamma", [1.4, GAMMA])
+def test_rankine_hugoniot_across_the_shock(gamma):
+    t, x0 = 0.2, 1.0
+    w = rx.wave_positions(t, x0, SOD_LEFT, SOD_RIGHT, gamma)
+    s = (w["shock"] - x0) / t
+    eps = 1e-9
+    (rho1, rho2), (u1, u2), (p1, p2) = rx.sample(
+        np.array([w["shock"] - eps, w["shock"] + eps]), t, x0, SOD_LEFT, SOD_RIGHT, gamma)
+    assert (rho1, u1, p1) == pytest.approx((rx.star_densities(SOD_LEFT, SOD_RIGHT, gamma)[1],
+                                            *rx.star_state(*SOD_LEFT, *SOD_RIGHT, gamma)[::-1]))
+    assert (rho2, u2, p2) == SOD_RIGHT
+    # mass, momentum and energy fluxes in the shock frame
+    m1, m2 = rho1 * (u1 - s), rho2 * (u2 - s)
+    assert m1 == pytest.approx(m2, rel=1e-10)
+    assert m1 * (u1 - s) + p1 == pytest.approx(m2 * (u2 - s) + p2, rel=1e-10)
+
+    def enthalpy_flux(rho, u, p):
+        return (0.5 * (u - s) ** 2 + gamma / (gamma - 1.0) * p / rho)
+
+    assert enthalpy_flux(rho1, u1, p1) == pytest.approx(enthalpy_flux(rho2, u2, p2), rel=1e-10)
+
+
+# ------------------------------------------------------------------- Sedov --
+
+def test_sedov_xi():
+    assert sx.xi(GAMMA) == pytest.approx(1.1517, abs=1e-3)
+    assert sx.xi(1.4) == pytest.approx(1.033, abs=3e-3)
+    assert sx.shock_radius(2.0, 0.1, 3.0, 1.4) == pytest.approx(
+        sx.xi(1.4) * (2.0 * 0.01 / 3.0) ** 0.2)
+
+
+@pytest.mark.parametrize("gamma", [1.4, GAMMA, 2.0])
+def test_sedov_strong_shock_jump(gamma):
+    energy, t, rho0 = 2.0, 0.05, 0.7
+    big_r = sx.shock_radius(energy, t, rho0, gamma)
+    speed = 0.4 * big_r / t  # dR/dt
+    rho, u, p = sx.profile(np.array([big_r, big_r * (1 + 1e-9)]), energy, t, rho0, gamma)
+    assert rho[0] == pytest.approx(rho0 * (gamma + 1.0) / (gamma - 1.0), rel=1e-9)
+    assert u[0] == pytest.approx(2.0 / (gamma + 1.0) * speed, rel=1e-9)
+    assert p[0] == pytest.approx(2.0 / (gamma + 1.0) * rho0 * speed ** 2, rel=1e-9)
+    assert (rho[1], u[1], p[1]) == (rho0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize("gamma", [1.4, GAMMA])
+def test_sedov_profile_holds_the_blast_energy(gamma):
+    energy, t, rho0 = 1.5, 0.02, 1.3
+    r = np.linspace(0.0, sx.shock_radius(energy, t, rho0, gamma), 200001)
+    rho, u, p = sx.profile(r, energy, t, rho0, gamma)
+    density = 0.5 * rho * u * u + p / (gamma - 1.0)
+    assert np.trapezoid(4.0 * np.pi * r * r * density, r) == pytest.approx(energy, rel=1e-2)
+
+
+@pytest.mark.parametrize("gamma", [1.4, GAMMA])
+def test_sedov_matches_closed_form(gamma):
+    """Landau & Lifshitz (section 106) parametric solution in V."""
+    g = gamma
+    v = np.linspace(1.0 / g + 1e-4, 2.0 / (g + 1.0), 200)
+    n1 = -(13 * g * g - 7 * g + 12) / ((3 * g - 1) * (2 * g + 1))
+    n2 = 5 * (g - 1) / (2 * g + 1)
+    n3 = 3 / (2 * g + 1)
+    n4 = -n1 / (2 - g)
+    n5 = -2 / (2 - g)
+    a = (g + 1) / (7 - g) * (5 - (3 * g - 1) * v)
+    b = (g + 1) / (g - 1) * (g * v - 1)
+    lam = (((g + 1) / 2 * v) ** -2 * a ** n1 * b ** n2) ** 0.2
+    big_g = (g + 1) / (g - 1) * b ** n3 * a ** n4 * ((g + 1) / (g - 1) * (1 - v)) ** n5
+    g_num, v_num, _ = sx.similarity(lam, gamma)
+    np.testing.assert_allclose(g_num, big_g, rtol=1e-7)
+    np.testing.assert_allclose(v_num, v, rtol=1e-7)
+
+
+# ------------------------------------------------------ synthetic snapshots --
+
+def _write_snapshot(path, time, box, params, fields):
+    with h5py.File(path, "w") as f:
+        f.create_group("Header").attrs.update({"Time": time, "BoxSize": box})
+        f.create_group("Parameters").attrs.update(params)
+        g = f.create_group("PartType0")
+        n = len(fields["Density"])
+        for name, value in fields.items():
+            g[name] = value
+        g["Masses"] = np.ones(n)
+        g["ParticleIDs"] = np.arange(n, dtype=np.uint64)
+
+
+def _sod_snapshot(path, n=20000, t=0.2, h=0.01):
+    """Equal-mass particles along x at the exact solution of the main tube."""
+    rng = np.random.default_rng(1)
+    xg = np.linspace(0.0, 2.0, 200001)
+    rho_g, _, _ = rx.sample(xg, t, 1.0, SOD_LEFT, SOD_RIGHT, GAMMA)
+    mass = np.concatenate(([0.0], np.cumsum(0.5 * (rho_g[1:] + rho_g[:-1]) * np.diff(xg))))
+    x = np.interp((np.arange(n) + 0.5) / n * mass[-1], mass, xg)
+    rho, u, p = rx.sample(x, t, 1.0, SOD_LEFT, SOD_RIGHT, GAMMA)
+    zeros = np.zeros(n)
+    _write_snapshot(path, t, np.array([2.0, 0.5, 0.5]), {"eos.gamma": repr(GAMMA)}, {
+        "Coordinates": np.column_stack([x, rng.uniform(0, 0.5, n), rng.uniform(0, 0.5, n)]),
+        "Velocities": np.column_stack([u, zeros, zeros]),
+        "Density": rho, "Pressure": p, "InternalEnergy": p / ((GAMMA - 1.0) * rho),
+        "SmoothingLength": np.full(n, h)})
+
+
+def test_validate_sod_on_the_exact_solution(tmp_path):
+    path = tmp_path / "sod.hdf5"
+    _sod_snapshot(path)
+    result = validate_sod.analyse(path)
+    assert result["time"] == 0.2 and result["gamma"] == pytest.approx(GAMMA)
+    assert result["L1"] < 0.01
+    for name, feat in result["features"].items():
+        assert abs(feat["offset_in_h"]) <= 1.0, (name, feat)
+    plateau = result["plateau"]
+    assert plateau["u_rel"] == pytest.approx(0.0, abs=1e-12)
+    assert plateau["p_rel"] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_validate_sod_cli_prints_json_last(tmp_path):
+    path = tmp_path / "sod.hdf5"
+    _sod_snapshot(path, n=4000, h=0.02)
+    out = subprocess.run([sys.executable, validate_sod.__file__, str(path), "--json"],
+                         capture_output=True, text=True, check=True).stdout
+    assert "within one smoothing length: yes" in out
+    result = json.loads(out.strip().splitlines()[-1])
+    assert set(result) >= {"L1", "time", "features", "plateau"}
+    assert set(result["features"]) == {"shock", "contact", "rarefaction_head"}
+    for feat in result["features"].values():
+        assert set(feat) >= {"measured", "exact", "h", "offset_in_h"}
+    assert set(result["plateau"]) == {"u_median", "u_exact", "p_median", "p_exact",
+                                      "u_rel", "p_rel"}
+
+
+def test_validate_sedov_on_the_exact_solution(tmp_path):
+    """Shells of 100 directions (Fibonacci sphere) every 0.001 in r."""
+    energy, t, rho0 = 1.0, 0.035, 1.0
+    k = np.arange(100) + 0.5
+    theta, phi = np.arccos(1.0 - 2.0 * k / len(k)), math.pi * (1.0 + math.sqrt(5.0)) * k
+    dirs = np.column_stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi),
+                            np.cos(theta)])
+    radii = (np.arange(500) + 0.5) * 1e-3
+    r = np.repeat(radii, len(dirs))
+    offsets = r[:, None] * np.tile(dirs, (len(radii), 1))
+    rho, u, p = sx.profile(r, energy, t, rho0, GAMMA)
+    _write_snapshot(path := tmp_path / "sedov.hdf5", t, 1.0,
+                    {"eos.gamma": GAMMA, "initial_conditions.blast_energy": np.bytes_(b"1.0"),
+                     "initial_conditions.density": "1.0"}, {
+                        "Coordinates": 0.5 + offsets,
+                        "Velocities": offsets / r[:, None] * u[:, None],
+                        "Density": rho, "Pressure": p,
+                        "InternalEnergy": p / ((GAMMA - 1.0) * rho),
+                        "SmoothingLength": np.full(len(r), 0.004)})
+    result = validate_sedov.analyse(path)
+    assert result["R_exact"] == pytest.approx(sx.shock_radius(energy, t, rho0, GAMMA))
+    assert abs(result["R_rel_error"]) < 0.02
+    assert result["peak_radius"] == pytest.approx(result["R_exact"], abs=0.005)
+    assert 3.5 < result["peak_compression"] <= 4.0 + 1e-9
+    assert result["peak_particle_compression"] == pytest.approx(4.0, abs=0.2)

@@ -1,0 +1,169 @@
+#!/usr/bin/env python3
+"""Compare a 3D Sedov-Taylor blast snapshot with the similarity solution.
+
+The blast sits at the centre of the periodic box (0.5, 0.5, 0.5 for the unit
+box) in a uniform medium; E, rho0 and gamma come from the snapshot's
+`/Parameters` (`initial_conditions.blast_energy`, `initial_conditions.density`,
+`eos.gamma`; defaults 1, 1 and 5/3). The exact solution is sedov_exact.py
+(Sedov 1959; Kamm & Timmes 2007). Printed (and returned by `analyse`):
+
+- the radially binned density profile (median density per spherical shell
+  out to half the box; shells of H/4 for the median kernel support H,
+  clipped to [r_max/400, r_max/50]; shells with < 3 particles are dropped);
+- the peak of the binned density and its radius; the measured shock radius
+  is where the binned profile, walking outwards from the peak, falls halfway
+  from the peak value to rho0 (linear interpolation between shell centres);
+- the exact shock radius R = xi (E t^2/rho0)^(1/5) and (R_measured - R)/R;
+- the peak compression max(binned rho)/rho0 and max(particle rho)/rho0
+  (the strong-shock limit is (gamma+1)/(gamma-1) = 4 for gamma = 5/3);
+- a warning when `initial_conditions.ambient_pressure` exceeds 1% of the
+  post-shock pressure (the similarity solution assumes a cold medium).
+
+    scripts/validate_sedov.py SNAPSHOT [--plot OUT.png] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import sedov_exact as sx  # noqa: E402
+from validate_sod import binned_median, crossing, read_snapshot, to_json  # noqa: E402
+
+DEFAULTS = {"eos.gamma": 5.0 / 3.0,
+            "initial_conditions.blast_energy": 1.0,
+            "initial_conditions.density": 1.0,
+            "initial_conditions.ambient_pressure": 0.0}
+
+
+def load(path) -> dict:
+    """The snapshot with the Sedov parameters, radii and radial velocities
+    about the box centre (minimum image)."""
+    snap = read_snapshot(path, DEFAULTS)
+    box = snap["box"] if snap["box"] is not None else np.ones(3)
+    d = snap["Coordinates"] - 0.5 * box
+    d -= box * np.round(d / box)
+    r = np.sqrt(np.einsum("ij,ij->i", d, d))
+    safe = np.where(r > 0.0, r, 1.0)
+    snap["r"] = r
+    snap["v_r"] = np.einsum("ij,ij->i", snap["Velocities"], d) / safe
+    snap["r_max"] = 0.5 * float(np.min(box))
+    return snap
+
+
+def analyse(path) -> dict:
+    """Compare the snapshot at *path* with the exact solution (see module doc)."""
+    return analyse_snapshot(load(path))
+
+
+def analyse_snapshot(snap: dict) -> dict:
+    """`analyse` for a snapshot already read by `load`."""
+    t = snap["time"]
+    if t <= 0.0:
+        raise ValueError(f"snapshot time is {t}: the Sedov comparison needs t > 0")
+    gamma = snap["params"]["eos.gamma"]
+    energy = snap["params"]["initial_conditions.blast_energy"]
+    rho0 = snap["params"]["initial_conditions.density"]
+    r, rho, r_max = snap["r"], snap["Density"], snap["r_max"]
+    h_med = float(np.median(snap["SmoothingLength"]))
+
+    width = min(max(0.25 * h_med, r_max / 400.0), r_max / 50.0)
+    inside = r <= r_max
+    rc, yc, width = binned_median(r[inside], rho[inside], 0.0, r_max, width)
+    if len(rc) == 0:
+        raise ValueError("no radial bin holds 3 particles")
+    i_peak = int(np.argmax(yc))
+    peak, r_peak = float(yc[i_peak]), float(rc[i_peak])
+    r_measured = crossing(rc, yc, 0.5 * (peak + rho0), r_peak, +1)
+    r_exact = sx.shock_radius(energy, t, rho0, gamma)
+    # the exact solution assumes a cold medium: compare the ambient pressure
+    # with the strong-shock post-shock pressure 2/(gamma+1) rho0 (dR/dt)^2
+    p_shock = 2.0 / (gamma + 1.0) * rho0 * (0.4 * r_exact / t) ** 2
+    p_ambient = snap["params"]["initial_conditions.ambient_pressure"]
+    return {
+        "time": t,
+        "gamma": gamma,
+        "E": energy,
+        "rho0": rho0,
+        "bin_width": width,
+        "R_measured": r_measured,
+        "R_exact": r_exact,
+        "R_rel_error": (r_measured - r_exact) / r_exact,
+        "peak_compression": peak / rho0,
+        "peak_particle_compression": float(np.max(rho)) / rho0,
+        "peak_radius": r_peak,
+        "strong_shock_compression": (gamma + 1.0) / (gamma - 1.0),
+        "ambient_to_shock_pressure": p_ambient / p_shock,
+        "profile": {"r": rc.tolist(), "density": yc.tolist()},
+    }
+
+
+def plot(snap: dict, result: dict, out) -> None:
+    """Density, radial velocity and pressure against r: particles and exact profile."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t, gamma, energy, rho0 = (result[k] for k in ("time", "gamma", "E", "rho0"))
+    rs = np.linspace(0.0, snap["r_max"], 2001)
+    exact = sx.profile(rs, energy, t, rho0, gamma)
+    sel = snap["r"] <= snap["r_max"]
+    data = (snap["Density"][sel], snap["v_r"][sel], snap["Pressure"][sel])
+    fig, axes = plt.subplots(3, 1, figsize=(7, 9), sharex=True)
+    for ax, label, y, ye in zip(axes, ("density", "radial velocity", "pressure"), data, exact):
+        ax.scatter(snap["r"][sel], y, s=1, c="C0", alpha=0.3, lw=0, rasterized=True,
+                   label="particles")
+        ax.plot(rs, ye, "C3-", lw=0.8, label="exact")
+        ax.axvline(result["R_exact"], color="0.7", lw=0.5, ls=":")
+        ax.set_ylabel(label)
+    axes[0].plot(result["profile"]["r"], result["profile"]["density"], "k-", lw=0.6,
+                 label="binned median")
+    axes[0].legend(loc="upper left", markerscale=8)
+    axes[0].set_title(f"Sedov blast, t = {t:.4g}, R = {result['R_measured']:.4g} "
+                      f"(exact {result['R_exact']:.4g})")
+    axes[-1].set_xlabel("r")
+    fig.tight_layout()
+    fig.savefig(out, dpi=150)
+    plt.close(fig)
+
+
+def report(result: dict) -> str:
+    lines = [
+        f"Sedov blast at t = {result['time']:.6g} (gamma = {result['gamma']:.6g}, "
+        f"E = {result['E']:.6g}, rho0 = {result['rho0']:.6g}), bins of {result['bin_width']:.4g}",
+        f"shock radius: measured {result['R_measured']:.6f}, exact {result['R_exact']:.6f} "
+        f"(xi = {sx.xi(result['gamma']):.5f}), relative error {result['R_rel_error']:+.4e}",
+        f"peak of binned density at r = {result['peak_radius']:.5f}: compression "
+        f"{result['peak_compression']:.4f} (particles: {result['peak_particle_compression']:.4f}; "
+        f"strong-shock limit {result['strong_shock_compression']:.4g})",
+    ]
+    if result["ambient_to_shock_pressure"] > 0.01:
+        lines.append(f"WARNING: ambient pressure is {result['ambient_to_shock_pressure']:.3g} "
+                     "of the post-shock pressure; the exact solution assumes a cold medium")
+    return "\n".join(lines)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("snapshot")
+    ap.add_argument("--plot", metavar="OUT.png")
+    ap.add_argument("--json", action="store_true", help="print a JSON object as the last line")
+    args = ap.parse_args()
+    snap = load(args.snapshot)
+    result = analyse_snapshot(snap)
+    print(report(result))
+    if args.plot:
+        plot(snap, result, args.plot)
+        print(f"plot written to {args.plot}")
+    if args.json:
+        print(to_json({k: v for k, v in result.items() if k != "profile"}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,217 @@
+//! The hydrodynamic force loop: pressure forces with grad-h terms,
+//! artificial viscosity, artificial conductivity, and du/dt.
+//!
+//! Equations of motion for the support radius H (Springel & Hernquist 2002,
+//! eqs. 7 and 8; Price 2012, eqs. 31–32), with f_a = 1/Ω_a:
+//!
+//!   dv_a/dt = −Σ_b m_b [ f_a P_a/ρ_a² ∇_a W_ab(H_a) + f_b P_b/ρ_b² ∇_a W_ab(H_b) ]
+//!             −Σ_b m_b Π_ab ∇_a W̄_ab,
+//!   du_a/dt =  f_a P_a/ρ_a² Σ_b m_b v_ab · ∇_a W_ab(H_a)
+//!             + ½ Σ_b m_b Π_ab v_ab · ∇_a W̄_ab  + conduction,
+//!
+//! with W̄ = ½ [W(H_a) + W(H_b)]. Viscosity in the signal-velocity form
+//! (Monaghan 1997, eqs. 4.2–4.5): for approaching pairs (w_ab = v_ab · r̂_ab
+//! < 0), v_sig = c_a + c_b − β w_ab and Π_ab = −ᾱ_ab v_sig w_ab / ρ̄_ab, with
+//! ᾱ_ab = ½(α_a + α_b) · ½(f^B_a + f^B_b) (Balsara 1995 switch f^B).
+//! Conductivity (Price 2008, eq. 28): du_a/dt += Σ_b m_b α_u v_sig^u
+//! (u_a − u_b) / ρ̄_ab · ∂W̄_ab/∂r, v_sig^u = sqrt(|P_a − P_b| / ρ̄_ab).
+//!
+//! Every pair term is antisymmetric in a ↔ b, bit for bit (the minimum
+//! image of −d is −(the minimum image of d)), so momentum is conserved to
+//! rounding and energy to the time integration. The loop visits every b
+//! with r_ab < max(H_a, H_b) ([`ScatterTree`]), in index order.
+
+mod params;
+
+pub use params::{AlphaSwitch, ViscosityParams};
+
+use crate::domain::Group;
+use crate::kernel::Kernel;
+use crate::math::Vec3;
+use crate::neighbours::{Boundary, ScatterTree};
+use crate::particles::Particles;
+use crate::progress::Progress;
+use rayon::prelude::*;
+
+/// What the force loop gives per particle.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ForceOut {
+    /// Hydrodynamic acceleration.
+    pub acc: Vec3,
+    /// du/dt.
+    pub du_dt: f64,
+    /// The largest signal velocity over the particle's pairs (at least
+    /// 2 c_a), for the Courant condition.
+    pub v_sig: f64,
+    /// Pairs with r < max(H_a, H_b), self excluded.
+    pub pairs: u32,
+}
+
+/// Neighbour fields, gathered per group as structure of arrays.
+#[derive(Debug, Default, Clone)]
+struct Gathered {
+    idx: Vec<u32>,
+    x: [Vec<f64>; 3],
+    v: [Vec<f64>; 3],
+    m: Vec<f64>,
+    h: Vec<f64>,
+    /// f P / ρ².
+    pt: Vec<f64>,
+    c: Vec<f64>,
+    rho: Vec<f64>,
+    alpha: Vec<f64>,
+    bal: Vec<f64>,
+    u: Vec<f64>,
+    p: Vec<f64>,
+}
+
+impl Gathered {
+    fn fill(&mut self, p: &Particles, pt: &[f64]) {
+        let n = self.idx.len();
+        macro_rules! refill {
+            ($dst:expr, $f:expr) => {{
+                $dst.clear();
+                $dst.reserve(n);
+                for &i in &self.idx {
+                    $dst.push($f(i as usize));
+                }
+            }};
+        }
+        for d in 0..3 {
+            refill!(self.x[d], |i: usize| p.pos[i][d]);
+            refill!(self.v[d], |i: usize| p.vel[i][d]);
+        }
+        refill!(self.m, |i: usize| p.mass[i]);
+        refill!(self.h, |i: usize| p.h[i]);
+        refill!(self.pt, |i: usize| pt[i]);
+        refill!(self.c, |i: usize| p.sound_speed[i]);
+        refill!(self.rho, |i: usize| p.rho[i]);
+        refill!(self.alpha, |i: usize| p.alpha[i]);
+        refill!(self.bal, |i: usize| p.balsara[i]);
+        refill!(self.u, |i: usize| p.u[i]);
+        refill!(self.p, |i: usize| p.pressure[i]);
+    }
+}
+
+/// The forces on the members of `groups` (indices into the store `parts`,
+/// whose every particle has H, ρ, Ω, P, c, v, α, f^B and u, ghosts
+/// included), in group order.
+pub fn hydro_forces<K: Kernel, B: Boundary>(
+    bnd: &B,
+    parts: &Particles,
+    groups: &[Group],
+    tree: &ScatterTree,
+    visc: &ViscosityParams,
+    progress: &impl Progress,
+) -> Vec<ForceOut> {
+    // f P / ρ² per particle, once.
+    let pt: Vec<f64> = (0..parts.len())
+        .map(|i| parts.pressure[i] / (parts.omega[i] * parts.rho[i] * parts.rho[i]))
+        .collect();
+    let per_group: Vec<Vec<ForceOut>> = groups
+        .par_iter()
+        .map_init(Gathered::default, |gath, g| {
+            let g_hmax = parts.h[g.range()].iter().copied().fold(0.0, f64::max);
+            gath.idx.clear();
+            tree.candidates(bnd, g, g_hmax, &parts.pos, &parts.h, &mut gath.idx);
+            gath.fill(parts, &pt);
+            let out = crate::simd::best(
+                #[inline(always)]
+                || {
+                    g.range()
+                        .map(|a| particle_force::<K, B>(bnd, parts, &pt, a, gath, visc))
+                        .collect()
+                },
+            );
+            progress.advance(g.range().len() as u64);
+            out
+        })
+        .collect();
+    per_group.into_iter().flatten().collect()
+}
+
+/// Lanes of the pair sums (fixed, so the order does not depend on the
+/// machine).
+const LANES: usize = 4;
+
+#[inline(always)]
+fn particle_force<K: Kernel, B: Boundary>(
+    bnd: &B,
+    p: &Particles,
+    pt: &[f64],
+    a: usize,
+    g: &Gathered,
+    visc: &ViscosityParams,
+) -> ForceOut {
+    let xa = p.pos[a];
+    let va = p.vel[a];
+    let (ha, pta, ca, rhoa) = (p.h[a], pt[a], p.sound_speed[a], p.rho[a]);
+    let (alpha_a, bal_a, ua, pa) = (p.alpha[a], p.balsara[a], p.u[a], p.pressure[a]);
+    let ha2 = ha * ha;
+    let inv_ha = 1.0 / ha;
+    let norm_a = K::SIGMA * inv_ha.powi(5);
+    let (beta, alpha_u) = (visc.beta, visc.conductivity);
+    let mut acc = [[0.0; LANES]; 3];
+    let mut du = [0.0; LANES];
+    let mut vsig = [2.0 * ca; LANES];
+    let mut pairs = 0u32;
+    let n = g.idx.len();
+    let mut term = |l: usize, j: usize| {
+        let dx = bnd.separation(xa[0] - g.x[0][j], 0);
+        let dy = bnd.separation(xa[1] - g.x[1][j], 1);
+        let dz = bnd.separation(xa[2] - g.x[2][j], 2);
+        let r2 = dx * dx + dy * dy + dz * dz;
+        let hb = g.h[j];
+        if r2 >= ha2.max(hb * hb) || g.idx[j] as usize == a {
+            return;
+        }
+        pairs += 1;
+        let r = r2.sqrt();
+        let inv_hb = 1.0 / hb;
+        let dwa = norm_a * K::df_over_q((r * inv_ha).min(1.0));
+        let dwb = K::SIGMA * inv_hb.powi(5) * K::df_over_q((r * inv_hb).min(1.0));
+        let m = g.m[j];
+        let (dvx, dvy, dvz) = (va[0] - g.v[0][j], va[1] - g.v[1][j], va[2] - g.v[2][j]);
+        let vdx = dvx * dx + dvy * dy + dvz * dz;
+        let mut fp = pta * dwa + g.pt[j] * dwb;
+        let mut e = pta * vdx * dwa;
+        let dwbar = 0.5 * (dwa + dwb);
+        let rho_bar = 0.5 * (rhoa + g.rho[j]);
+        let cc = ca + g.c[j];
+        if vdx < 0.0 {
+            let w = vdx / r;
+            let vs = cc - beta * w;
+            let alpha = 0.25 * (alpha_a + g.alpha[j]) * (bal_a + g.bal[j]);
+            let pi = -alpha * vs * w / rho_bar;
+            fp += pi * dwbar;
+            e += 0.5 * pi * dwbar * vdx;
+            vsig[l] = vsig[l].max(vs);
+        } else {
+            vsig[l] = vsig[l].max(cc);
+        }
+        if alpha_u > 0.0 {
+            let vu = ((pa - g.p[j]).abs() / rho_bar).sqrt();
+            e += alpha_u * vu * (ua - g.u[j]) / rho_bar * dwbar * r;
+        }
+        acc[0][l] -= m * fp * dx;
+        acc[1][l] -= m * fp * dy;
+        acc[2][l] -= m * fp * dz;
+        du[l] += m * e;
+    };
+    let chunks = n / LANES;
+    for c in 0..chunks {
+        for l in 0..LANES {
+            term(l, c * LANES + l);
+        }
+    }
+    for j in chunks * LANES..n {
+        term(0, j);
+    }
+    let sum = |v: [f64; LANES]| (v[0] + v[1]) + (v[2] + v[3]);
+    ForceOut {
+        acc: [sum(acc[0]), sum(acc[1]), sum(acc[2])],
+        du_dt: sum(du),
+        v_sig: vsig.iter().copied().fold(0.0, f64::max),
+        pairs,
+    }
+}

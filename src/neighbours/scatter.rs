@@ -1,0 +1,265 @@
+//! Candidates for symmetric pair loops: every b with r_ab < max(H_a, H_b).
+//!
+//! A radius query around a group with its largest H finds the gather side
+//! (r < H_a) only. When H varies by orders of magnitude (a collapse) the
+//! scatter side — a particle b far from the group whose own H_b reaches it —
+//! would need a query radius of the largest H anywhere. Instead, a binary
+//! tree over the groups (contiguous runs in key order, so compact boxes)
+//! keeps per node its bounding box and its largest H: a node is opened
+//! when the box distance to the target group is below max(H of the target
+//! group, H of the node). Leaves are groups; their particles b are kept
+//! when their distance to the target group's box is below max(target's
+//! largest H, H_b). The candidates come in index order, like the gather
+//! side's, so sums over them keep the canonical order. (The gravity tree of
+//! a later issue carries the same per-node bound.)
+
+use super::Boundary;
+use crate::domain::Group;
+use crate::math::Vec3;
+
+/// A node over a run of groups: their bounding box and largest H; a leaf
+/// holds group `first`.
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    lo: Vec3,
+    hi: Vec3,
+    hmax: f64,
+    first: u32,
+    /// Children, or `u32::MAX` for a leaf (one group).
+    left: u32,
+    right: u32,
+}
+
+/// The tree over all groups of a store, with per-node largest H.
+#[derive(Debug, Clone, Default)]
+pub struct ScatterTree {
+    nodes: Vec<Node>,
+    groups: Vec<Group>,
+    /// Largest H of each group's members.
+    pub group_hmax: Vec<f64>,
+}
+
+/// Squared distance between boxes (centre c, half-widths w), minimum image.
+#[inline]
+fn box_gap2<B: Boundary>(bnd: &B, ca: Vec3, wa: Vec3, cb: Vec3, wb: Vec3) -> f64 {
+    let mut d2 = 0.0;
+    for d in 0..3 {
+        let gap = (bnd.separation(cb[d] - ca[d], d).abs() - wa[d] - wb[d]).max(0.0);
+        d2 += gap * gap;
+    }
+    d2
+}
+
+impl ScatterTree {
+    /// Builds the tree over `groups` (all groups of the store, in index
+    /// order, covering it) with the particles' H.
+    pub fn build(groups: &[Group], h: &[f64]) -> ScatterTree {
+        let group_hmax: Vec<f64> = groups
+            .iter()
+            .map(|g| h[g.range()].iter().copied().fold(0.0, f64::max))
+            .collect();
+        let mut t = ScatterTree {
+            nodes: Vec::with_capacity(2 * groups.len()),
+            groups: groups.to_vec(),
+            group_hmax,
+        };
+        if !groups.is_empty() {
+            t.node(0, groups.len());
+        }
+        t
+    }
+
+    /// Adds the node over groups `first..end` and returns its index.
+    fn node(&mut self, first: usize, end: usize) -> u32 {
+        let me = self.nodes.len();
+        self.nodes.push(Node {
+            lo: [0.0; 3],
+            hi: [0.0; 3],
+            hmax: 0.0,
+            first: first as u32,
+            left: u32::MAX,
+            right: u32::MAX,
+        });
+        let (mut lo, mut hi, mut hmax) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3], 0.0f64);
+        if end - first == 1 {
+            let g = &self.groups[first];
+            for d in 0..3 {
+                lo[d] = g.centre[d] - g.half[d];
+                hi[d] = g.centre[d] + g.half[d];
+            }
+            hmax = self.group_hmax[first];
+        } else {
+            let mid = first + (end - first) / 2;
+            let (l, r) = (self.node(first, mid), self.node(mid, end));
+            for c in [l, r] {
+                let n = self.nodes[c as usize];
+                for d in 0..3 {
+                    lo[d] = lo[d].min(n.lo[d]);
+                    hi[d] = hi[d].max(n.hi[d]);
+                }
+                hmax = hmax.max(n.hmax);
+            }
+            self.nodes[me].left = l;
+            self.nodes[me].right = r;
+        }
+        let n = &mut self.nodes[me];
+        n.lo = lo;
+        n.hi = hi;
+        n.hmax = hmax;
+        me as u32
+    }
+
+    /// Appends to `out`, in index order, every particle b that may pair
+    /// with a member of `g` in a symmetric loop: its distance to g's box is
+    /// below max(g's largest H `g_hmax`, H_b). A superset of the pairs with
+    /// r_ab < max(H_a, H_b); the caller tests each pair.
+    pub fn candidates<B: Boundary>(
+        &self,
+        bnd: &B,
+        g: &Group,
+        g_hmax: f64,
+        pos: &[Vec3],
+        h: &[f64],
+        out: &mut Vec<u32>,
+    ) {
+        if !self.nodes.is_empty() {
+            self.visit(bnd, 0, g, g_hmax, pos, h, out);
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn visit<B: Boundary>(
+        &self,
+        bnd: &B,
+        at: u32,
+        g: &Group,
+        g_hmax: f64,
+        pos: &[Vec3],
+        h: &[f64],
+        out: &mut Vec<u32>,
+    ) {
+        let n = &self.nodes[at as usize];
+        let c = [0, 1, 2].map(|d| 0.5 * (n.lo[d] + n.hi[d]));
+        let w = [0, 1, 2].map(|d| 0.5 * (n.hi[d] - n.lo[d]));
+        let reach = g_hmax.max(n.hmax) * (1.0 + 1e-12);
+        if box_gap2(bnd, g.centre, g.half, c, w) >= reach * reach {
+            return;
+        }
+        if n.left == u32::MAX {
+            let leaf = &self.groups[n.first as usize];
+            for b in leaf.range() {
+                let r = g_hmax.max(h[b]) * (1.0 + 1e-12);
+                if box_gap2(bnd, g.centre, g.half, pos[b], [0.0; 3]) < r * r {
+                    out.push(b as u32);
+                }
+            }
+            return;
+        }
+        self.visit(bnd, n.left, g, g_hmax, pos, h, out);
+        self.visit(bnd, n.right, g, g_hmax, pos, h, out);
+    }
+
+    /// Whether any group lies within `radius` of `x` (box distance): used
+    /// to find the particles whose own H reaches another rank's groups.
+    pub fn any_within<B: Boundary>(&self, bnd: &B, x: Vec3, radius: f64) -> bool {
+        if self.nodes.is_empty() {
+            return false;
+        }
+        let r2 = radius * radius;
+        let mut stack = vec![0u32];
+        while let Some(at) = stack.pop() {
+            let n = &self.nodes[at as usize];
+            let c = [0, 1, 2].map(|d| 0.5 * (n.lo[d] + n.hi[d]));
+            let w = [0, 1, 2].map(|d| 0.5 * (n.hi[d] - n.lo[d]));
+            if box_gap2(bnd, x, [0.0; 3], c, w) >= r2 {
+                continue;
+            }
+            if n.left == u32::MAX {
+                return true;
+            }
+            stack.push(n.left);
+            stack.push(n.right);
+        }
+        false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::domain::{build_groups, sort_order};
+    use crate::neighbours::{Open, Periodic, SimBox};
+
+    /// Against brute force on a set whose H varies a hundredfold: every
+    /// pair with r < max(H_a, H_b) is among the candidates, in index order.
+    #[test]
+    fn finds_every_pair_within_the_larger_support() {
+        let mut s = 2024u64;
+        let mut rnd = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = 3000;
+        let pos: Vec<Vec3> = (0..n).map(|_| [rnd(), rnd(), rnd()]).collect();
+        // H from 0.004 to 0.4 (log-uniform), larger towards one corner.
+        let h: Vec<f64> = pos
+            .iter()
+            .map(|p| 0.004 * 100f64.powf((p[0] + p[1] + p[2]) / 3.0 * 0.5 + 0.5 * rnd()))
+            .collect();
+        for periodic in [false, true] {
+            let b = SimBox {
+                lo: [0.0; 3],
+                size: [1.0; 3],
+                periodic,
+            };
+            let ids: Vec<u64> = (0..n as u64).collect();
+            let (keys, order) = sort_order(&pos, &ids, &b);
+            let p: Vec<Vec3> = order.iter().map(|&i| pos[i]).collect();
+            let hh: Vec<f64> = order.iter().map(|&i| h[i]).collect();
+            let groups = build_groups(&keys, &p, 16);
+            let tree = ScatterTree::build(&groups, &hh);
+            let per = Periodic { size: [1.0; 3] };
+            let sep = |d: f64, k: usize| {
+                if periodic {
+                    per.separation(d, k)
+                } else {
+                    Open.separation(d, k)
+                }
+            };
+            let mut hits = Vec::new();
+            let mut pairs = 0;
+            for (gi, g) in groups.iter().enumerate() {
+                hits.clear();
+                if periodic {
+                    tree.candidates(&per, g, tree.group_hmax[gi], &p, &hh, &mut hits);
+                } else {
+                    tree.candidates(&Open, g, tree.group_hmax[gi], &p, &hh, &mut hits);
+                }
+                assert!(hits.windows(2).all(|w| w[0] < w[1]), "index order");
+                for a in g.range() {
+                    let want: Vec<u32> = (0..n)
+                        .filter(|&bb| {
+                            let r2: f64 = (0..3).map(|k| sep(p[bb][k] - p[a][k], k).powi(2)).sum();
+                            r2 < hh[a].max(hh[bb]).powi(2)
+                        })
+                        .map(|bb| bb as u32)
+                        .collect();
+                    let got: Vec<u32> = hits
+                        .iter()
+                        .copied()
+                        .filter(|&bb| {
+                            let bb = bb as usize;
+                            let r2: f64 = (0..3).map(|k| sep(p[bb][k] - p[a][k], k).powi(2)).sum();
+                            r2 < hh[a].max(hh[bb]).powi(2)
+                        })
+                        .collect();
+                    assert_eq!(got, want, "periodic {periodic}, particle {a}");
+                    pairs += want.len();
+                }
+            }
+            assert!(pairs > 5 * n, "too few pairs to test: {pairs}");
+        }
+    }
+}
