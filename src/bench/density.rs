@@ -39,6 +39,7 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
         right: None,
         blast_energy: None,
         ambient_pressure: None,
+        relax_steps: None,
     };
     let (mut parts, mut sim_box) = generate(
         &ic,

@@ -42,3 +42,39 @@ fn go<K: Kernel, B: Boundary>(
 ) -> Result<RunSummary, String> {
     Simulation::<K, B>::new(plan, comm, opts, init, bnd).run()
 }
+
+/// Relaxes a `random` set into a glass (`generator = "glass"`): damped SPH
+/// steps of an isothermal gas with the scene's kernel and neighbour number.
+pub fn relax_glass(
+    plan: &RunPlan,
+    comm: &Comm,
+    init: super::InitialState,
+) -> Result<super::InitialState, String> {
+    use super::simulation::{relaxation_plan, RELAX_STEPS};
+    let ic = &plan.loaded.scene.initial_conditions;
+    let steps = ic.relax_steps.unwrap_or(RELAX_STEPS);
+    let rplan = relaxation_plan(plan);
+    let opts = RunOptions {
+        out_dir: std::path::PathBuf::new(),
+        verbose: false,
+    };
+    let sim_box = init.sim_box;
+    let bnd = Periodic { size: sim_box.size };
+    let mut parts = match plan.loaded.scene.sph.kernel {
+        KernelKind::WendlandC2 => {
+            Simulation::<WendlandC2, _>::new(&rplan, comm, &opts, init, bnd).relax(steps)
+        }
+        KernelKind::WendlandC4 => {
+            Simulation::<WendlandC4, _>::new(&rplan, comm, &opts, init, bnd).relax(steps)
+        }
+        KernelKind::WendlandC6 => {
+            Simulation::<WendlandC6, _>::new(&rplan, comm, &opts, init, bnd).relax(steps)
+        }
+        KernelKind::CubicSpline => {
+            Simulation::<CubicSpline, _>::new(&rplan, comm, &opts, init, bnd).relax(steps)
+        }
+    }?;
+    parts.u.fill(ic.internal_energy);
+    parts.alpha.fill(0.0);
+    Ok(super::InitialState { parts, sim_box })
+}

@@ -28,6 +28,9 @@ pub fn initial_particles(plan: &RunPlan, comm: &Comm) -> Result<InitialState, St
     if !init.sim_box.periodic {
         init.sim_box = global_bounding(comm, &init.parts);
     }
+    if plan.loaded.scene.initial_conditions.generator == Generator::Glass {
+        init = super::dispatch::relax_glass(plan, comm, init)?;
+    }
     Ok(init)
 }
 

@@ -32,6 +32,10 @@ use std::time::Instant;
 
 #[path = "hydro_stages.rs"]
 mod hydro_stages;
+#[path = "relax.rs"]
+mod relax;
+
+pub use relax::{relaxation_plan, RELAX_STEPS};
 
 /// A particle's halo first reaches this factor times its starting H: room
 /// for the solve's near lists (1.1 H) and for H to grow by a quarter
@@ -511,7 +515,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         pending: &[usize],
         local_tree: &NeighbourTree,
     ) -> NeighbourTree {
-                let groups: Vec<Group> = pending.iter().map(|&k| self.groups[k]).collect();
+        let groups: Vec<Group> = pending.iter().map(|&k| self.groups[k]).collect();
         let t = Instant::now();
         let store = std::mem::take(&mut self.parts);
         self.parts = self.halo.widen(

@@ -46,7 +46,10 @@ fn barotropic_kinds_are_consistent() {
         assert!(!e.has_energy_equation());
         for rho in [0.01, 0.5, 1.7, 3.0, 20.0, 500.0] {
             let (p, c) = e.pressure_and_sound_speed(rho, 0.0);
-            assert!((c * c / numeric_c2(&e, rho) - 1.0).abs() < 1e-6, "{e:?} {rho}");
+            assert!(
+                (c * c / numeric_c2(&e, rho) - 1.0).abs() < 1e-6,
+                "{e:?} {rho}"
+            );
             assert!((numeric_du(&e, rho) / (p / (rho * rho)) - 1.0).abs() < 1e-6);
         }
     }

@@ -38,7 +38,11 @@ impl OutputParams {
         if self.diagnostics_every == 0 {
             return Err("output.diagnostics_every = 0: must be ≥ 1 (steps)".into());
         }
-        if let Some(t) = self.snapshot_times.iter().find(|t| !(t.is_finite() && **t > 0.0)) {
+        if let Some(t) = self
+            .snapshot_times
+            .iter()
+            .find(|t| !(t.is_finite() && **t > 0.0))
+        {
             return Err(format!(
                 "output.snapshot_times contains {t}: times must be positive (the first \
                  snapshot, at the start, is always written)"

@@ -18,11 +18,11 @@ mod shock_tube;
 pub use halton::{halton_positions, radical_inverse};
 pub use lattice::lattice_positions;
 pub use params::{BoundaryKind, BoxSize, Generator, IcParams, TubeState};
-pub use sedov::deposit_blast;
-pub use shock_tube::shock_tube;
 pub use plummer::{plummer, plummer_mass_within, PLUMMER_R_MAX};
 pub use random::random_positions;
 pub use rng::Rng;
+pub use sedov::deposit_blast;
+pub use shock_tube::shock_tube;
 
 use crate::kernel::{CubicSpline, KernelKind, WendlandC2, WendlandC4, WendlandC6};
 use crate::math::Vec3;
@@ -62,7 +62,7 @@ pub fn generate(ic: &IcParams, n: u64, gas: &GasContext) -> Result<(Particles, S
         periodic: ic.boundary.unwrap_or_default() == BoundaryKind::Periodic,
     };
     let pos: Vec<Vec3> = match ic.generator {
-        Generator::Random => random_positions(n as usize, size, ic.seed),
+        Generator::Random | Generator::Glass => random_positions(n as usize, size, ic.seed),
         Generator::Lattice => lattice_positions(n, size)?,
         Generator::Halton => halton_positions(n as usize, size, ic.seed),
         Generator::Sedov => lattice_positions(n, size)?,

@@ -21,6 +21,10 @@ pub enum Generator {
     /// state on 0 ≤ x < Lx/2 and the `right` one on Lx/2 ≤ x < Lx (in a
     /// periodic box a mirrored tube sits at the edge).
     ShockTube,
+    /// A glass: `random` positions relaxed with SPH pressure forces
+    /// (isothermal gas) and velocity damping for `relax_steps` steps, so
+    /// that the particles settle into a disordered but regular arrangement.
+    Glass,
     /// A Sedov–Taylor blast: a cubic lattice of density `density` and
     /// pressure `ambient_pressure`, with `blast_energy` deposited with
     /// kernel weights on the particles nearest the box centre.
@@ -121,6 +125,9 @@ pub struct IcParams {
     /// `shock_tube`: the state on the right half.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub right: Option<TubeState>,
+    /// `glass`: relaxation steps (default 120).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub relax_steps: Option<u64>,
     /// `sedov`: the blast energy (code units).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub blast_energy: Option<f64>,
@@ -217,6 +224,18 @@ impl IcParams {
                     )?;
                 }
             }
+            Generator::Glass => {
+                need(
+                    self.periodic(),
+                    "boundary",
+                    "a glass is relaxed in a periodic box",
+                )?;
+                need(
+                    self.relax_steps.is_none_or(|n| (1..=100_000).contains(&n)),
+                    "relax_steps",
+                    "must lie in [1, 100000]",
+                )?;
+            }
             Generator::Sedov => {
                 need(
                     self.blast_energy.is_some_and(positive),
@@ -236,9 +255,11 @@ impl IcParams {
             ("right", self.right.is_some()),
             ("blast_energy", self.blast_energy.is_some()),
             ("ambient_pressure", self.ambient_pressure.is_some()),
+            ("relax_steps", self.relax_steps.is_some()),
         ] {
             let mine = match key {
                 "left" | "right" => Generator::ShockTube,
+                "relax_steps" => Generator::Glass,
                 _ => Generator::Sedov,
             };
             if set && self.generator != mine {
@@ -261,5 +282,6 @@ fn serde_plain(g: Generator) -> &'static str {
         Generator::File => "file",
         Generator::ShockTube => "shock_tube",
         Generator::Sedov => "sedov",
+        Generator::Glass => "glass",
     }
 }

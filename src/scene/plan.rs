@@ -114,7 +114,11 @@ pub struct HydroPlan {
 impl RunPlan {
     /// The adiabatic index generators use to turn pressures into u.
     pub fn gamma(&self) -> f64 {
-        self.loaded.scene.eos.as_ref().map_or(5.0 / 3.0, |e| e.gamma)
+        self.loaded
+            .scene
+            .eos
+            .as_ref()
+            .map_or(5.0 / 3.0, |e| e.gamma)
     }
 }
 
@@ -154,7 +158,10 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
             Some(HydroPlan { eos, viscosity })
         }
         None => {
-            for (key, set) in [("eos", s.eos.is_some()), ("viscosity", s.viscosity.is_some())] {
+            for (key, set) in [
+                ("eos", s.eos.is_some()),
+                ("viscosity", s.viscosity.is_some()),
+            ] {
                 if set {
                     return Err(format!(
                         "{}: [{key}] is only read with hydrodynamics; add a [hydro] section",

@@ -11,7 +11,8 @@
 //!
 //! with W̄ = ½ [W(H_a) + W(H_b)]. Viscosity in the signal-velocity form
 //! (Monaghan 1997, eqs. 4.2–4.5): for approaching pairs (w_ab = v_ab · r̂_ab
-//! < 0), v_sig = c_a + c_b − β w_ab and Π_ab = −ᾱ_ab v_sig w_ab / ρ̄_ab, with
+//! < 0), v_sig = c_a + c_b − β w_ab and Π_ab = −½ ᾱ_ab v_sig w_ab / ρ̄_ab
+//! (as written by Springel 2005, eqs. 13–14), with
 //! ᾱ_ab = ½(α_a + α_b) · ½(f^B_a + f^B_b) (Balsara 1995 switch f^B).
 //! Conductivity (Price 2008, eq. 28): du_a/dt += Σ_b m_b α_u v_sig^u
 //! (u_a − u_b) / ρ̄_ab · ∂W̄_ab/∂r, v_sig^u = sqrt(|P_a − P_b| / ρ̄_ab).
@@ -156,7 +157,10 @@ fn particle_force<K: Kernel, B: Boundary>(
     let mut vsig = [2.0 * ca; LANES];
     let mut pairs = 0u32;
     let n = g.idx.len();
-    let mut term = |l: usize, j: usize| {
+    // The lane of a pair is its rank among the pairs that contribute, not
+    // its place among the candidates: the candidate superset differs
+    // between rank counts, the pairs do not.
+    let mut term = |j: usize| {
         let dx = bnd.separation(xa[0] - g.x[0][j], 0);
         let dy = bnd.separation(xa[1] - g.x[1][j], 1);
         let dz = bnd.separation(xa[2] - g.x[2][j], 2);
@@ -165,6 +169,7 @@ fn particle_force<K: Kernel, B: Boundary>(
         if r2 >= ha2.max(hb * hb) || g.idx[j] as usize == a {
             return;
         }
+        let l = pairs as usize % LANES;
         pairs += 1;
         let r = r2.sqrt();
         let inv_hb = 1.0 / hb;
@@ -182,7 +187,7 @@ fn particle_force<K: Kernel, B: Boundary>(
             let w = vdx / r;
             let vs = cc - beta * w;
             let alpha = 0.25 * (alpha_a + g.alpha[j]) * (bal_a + g.bal[j]);
-            let pi = -alpha * vs * w / rho_bar;
+            let pi = -0.5 * alpha * vs * w / rho_bar;
             fp += pi * dwbar;
             e += 0.5 * pi * dwbar * vdx;
             vsig[l] = vsig[l].max(vs);
@@ -198,14 +203,8 @@ fn particle_force<K: Kernel, B: Boundary>(
         acc[2][l] -= m * fp * dz;
         du[l] += m * e;
     };
-    let chunks = n / LANES;
-    for c in 0..chunks {
-        for l in 0..LANES {
-            term(l, c * LANES + l);
-        }
-    }
-    for j in chunks * LANES..n {
-        term(0, j);
+    for j in 0..n {
+        term(j);
     }
     let sum = |v: [f64; LANES]| (v[0] + v[1]) + (v[2] + v[3]);
     ForceOut {

@@ -22,7 +22,7 @@ pub struct ViscosityParams {
     #[serde(default = "default_alpha")]
     pub alpha: f64,
     /// β of the signal velocity v_sig = c_a + c_b − β w_ab, w_ab = v_ab · r̂_ab
-    /// (Monaghan 1997); default 2 (Price 2012).
+    /// (Monaghan 1997); default 3 (Springel 2005).
     #[serde(default = "default_beta")]
     pub beta: f64,
     /// The Balsara (1995) switch against shear viscosity; default on.
@@ -48,7 +48,7 @@ fn default_alpha() -> f64 {
     1.0
 }
 fn default_beta() -> f64 {
-    2.0
+    3.0
 }
 fn default_true() -> bool {
     true

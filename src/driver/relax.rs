@@ -1,0 +1,64 @@
+//! The glass generator's relaxation: the particles of a `random` set feel
+//! SPH pressure forces of an isothermal gas (c0 = 1 in units of the box per
+//! unit time, α = 1 viscosity) and lose a fraction of their velocity every
+//! step, until they settle into a glass: disordered, without the
+//! clumps and voids of Poisson noise, and without a lattice's preferred
+//! directions (e.g. White 1996; Price 2012, §5.3 on the initial
+//! conditions of SPH tests).
+
+use super::Simulation;
+use crate::eos::Eos;
+use crate::hydro::force::ViscosityParams;
+use crate::kernel::Kernel;
+use crate::neighbours::Boundary;
+use crate::particles::Particles;
+use crate::scene::{HydroPlan, RunPlan};
+
+/// Fraction of the velocity kept after each relaxation step.
+const KEEP: f64 = 0.9;
+
+/// Default number of relaxation steps.
+pub const RELAX_STEPS: u64 = 120;
+
+/// The plan of the relaxation: the scene's kernel and neighbour number,
+/// an isothermal gas, viscosity.
+pub fn relaxation_plan(plan: &RunPlan) -> RunPlan {
+    let mut p = plan.clone();
+    p.hydro = Some(HydroPlan {
+        eos: Eos::Isothermal {
+            c0: 1.0,
+            rho_ref: 1.0,
+        },
+        viscosity: ViscosityParams::default(),
+    });
+    p
+}
+
+impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
+    /// Relaxes the particles for `steps` damped steps and returns them at
+    /// rest (this rank's, in key order), with their last H as a first
+    /// guess for the run that uses the glass.
+    pub fn relax(mut self, steps: u64) -> Result<Particles, String> {
+        let mut traffic = self.traffic();
+        let mut c = self.compute(&mut traffic)?;
+        for _ in 0..steps {
+            let dt = c.dt_wanted;
+            self.kick_and_drift(dt);
+            self.step += 1;
+            let mut traffic = self.traffic();
+            c = self.compute(&mut traffic)?;
+            self.closing_kick(dt);
+            let own = self.halo.local.clone();
+            for v in &mut self.parts.vel[own] {
+                *v = v.map(|x| x * KEEP);
+            }
+        }
+        let mut p = self.particles();
+        for i in 0..p.len() {
+            p.vel[i] = [0.0; 3];
+            p.acc[i] = [0.0; 3];
+            p.vel_half[i] = [0.0; 3];
+        }
+        Ok(p)
+    }
+}
