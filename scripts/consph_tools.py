@@ -53,6 +53,8 @@ def toml_value(value) -> str:
         value = os.fspath(value)
     if isinstance(value, str):
         return json.dumps(value)  # a TOML basic string for plain text
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
     raise TypeError(f"cannot format {value!r} as a TOML value")
 
 

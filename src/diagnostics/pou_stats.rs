@@ -25,6 +25,10 @@ pub struct PouStats {
     pub grad_m0_mean: f64,
     /// Maximum G.
     pub grad_m0_max: f64,
+    /// The smallest distance from a particle to its nearest neighbour, in
+    /// units of its own spacing (m/ρ)^{1/3}: falls towards 0 when particles
+    /// pair up (the pairing instability), stays near 0.7–0.9 on a glass.
+    pub min_separation: f64,
 }
 
 /// Reduces the moments of every rank's particles. σ takes two passes (mean
@@ -52,5 +56,6 @@ pub fn pou_stats(comm: &Comm, moments: &[Moments]) -> PouStats {
         m1_max: comm.max_f64(fold(|m| m.m1, 0.0, f64::max)),
         grad_m0_mean: sums[2] / n,
         grad_m0_max: comm.max_f64(fold(|m| m.grad, 0.0, f64::max)),
+        min_separation: comm.min_f64(fold(|m| m.min_sep, f64::INFINITY, f64::min)),
     }
 }

@@ -109,8 +109,16 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
             .is_some_and(|h| h.eos.has_energy_equation());
         let mut dt = f64::INFINITY;
         let mut pairs = 0u64;
+        // Test hook (`CONSPH_FAULT=nan_force:RANK`): a NaN on step 2.
+        let poison = self.step == 2 && crate::fault::injected("nan_force", self.comm.rank());
         let p = &mut self.parts;
-        for (i, f) in own.zip(&out) {
+        if poison && !own.is_empty() {
+            p.acc[own.start][0] = f64::NAN;
+        }
+        for (i, f) in own.clone().zip(&out) {
+            if poison && i == own.start {
+                continue;
+            }
             p.acc[i] = f.acc;
             p.du_dt[i] = if energy { f.du_dt } else { 0.0 };
             p.work[i] += f.pairs as u64;

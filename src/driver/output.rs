@@ -20,8 +20,8 @@ pub struct Work {
 }
 
 /// The columns of DESIGN.md §5, then those of the decomposition
-/// (`imbalance`, `ghosts`, `halo_rounds`, `migrated`, `bytes_sent`), before
-/// the timers.
+/// (`imbalance`, `ghosts`, `halo_rounds`, `migrated`, `bytes_sent`), and
+/// `min_separation` (the pairing diagnostic), before the timers.
 pub fn diagnostics_row(
     step: u64,
     time: f64,
@@ -30,7 +30,7 @@ pub fn diagnostics_row(
     p: &PouStats,
     w: &Work,
 ) -> Vec<(String, f64)> {
-    let cols: [(&str, f64); 32] = [
+    let cols: [(&str, f64); 33] = [
         ("step", step as f64),
         ("time", time),
         ("dt", dt),
@@ -63,6 +63,7 @@ pub fn diagnostics_row(
         ("halo_rounds", w.halo_rounds as f64),
         ("migrated", w.migrated as f64),
         ("bytes_sent", w.bytes_sent as f64),
+        ("min_separation", p.min_separation),
     ];
     cols.iter().map(|(k, v)| (k.to_string(), *v)).collect()
 }

@@ -37,6 +37,9 @@ pub struct Moments {
     /// Σ_b m_b f'(q)/q v_ab · (x_b − x_a), in units of σ/H⁵ from
     /// [`moments`]; ∇·v after [`partition_of_unity`] with velocities.
     pub div_sum: f64,
+    /// Distance to the nearest other particle inside H (H when there is
+    /// none); in units of (m_a/ρ_a)^{1/3} after [`partition_of_unity`].
+    pub min_sep: f64,
     /// |Σ_b m_b f'(q)/q v_ab × (x_b − x_a)|, in units of σ/H⁵ from
     /// [`moments`]; |∇×v| after [`partition_of_unity`] with velocities.
     pub curl_sum: f64,
@@ -67,6 +70,11 @@ pub fn moments<K: Kernel, B: Boundary, const VEL: bool>(
     let mut div = [0.0; LANES];
     let mut curl = [[0.0; LANES]; 3];
     let slots = scratch.slots();
+    let min_r2 = r2s
+        .iter()
+        .copied()
+        .filter(|&r2| r2 > 0.0)
+        .fold(h2, f64::min);
     let chunks = k / LANES;
     let mut term = |l: usize, j: usize| {
         let q = (r2s[j] * inv_h2).sqrt().min(1.0);
@@ -108,6 +116,7 @@ pub fn moments<K: Kernel, B: Boundary, const VEL: bool>(
         grad: sigma_h3 / h * norm(grad),
         m1: sigma_h3 / h * norm(first),
         count: k as u32,
+        min_sep: min_r2.sqrt(),
         div_sum: lane_sum(div),
         curl_sum: norm([lane_sum(curl[0]), lane_sum(curl[1]), lane_sum(curl[2])]),
     }
@@ -175,6 +184,7 @@ pub fn partition_of_unity<K: Kernel, B: Boundary, const VEL: bool>(
         for (i, mi) in g.range().zip(m.iter_mut()) {
             parts.m0[i] = mi.m0;
             parts.work[i] += mi.count as u64;
+            mi.min_sep /= (parts.mass[i] / parts.rho[i]).cbrt();
             if VEL {
                 let h = parts.h[i];
                 let scale = K::SIGMA / (h.powi(5) * parts.omega[i] * parts.rho[i]);

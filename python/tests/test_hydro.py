@@ -1,0 +1,199 @@
+"""Hydrodynamics at reduced sizes: the Sod tube and the Sedov blast against
+their exact solutions, conservation, one rank against two, and the hard
+cases (a cold blast, pairing, non-finite values, a barotropic gas).
+scripts/validate_hydro.py runs the full-size checks (about 100k particles)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+
+import h5py
+import numpy as np
+import pytest
+
+import consph_tools as ct
+import validate_sedov
+import validate_sod
+from snapshot_util import by_id
+
+ROOT = ct.POU_SCENE.parents[1]
+SOD = ROOT / "problems" / "sod.toml"
+SEDOV = ROOT / "problems" / "sedov.toml"
+#: 48 x 24 x 24 + 24 x 12 x 12 particles.
+SOD_SMALL = {"initial_conditions.n_particles": 31104}
+
+
+def conservation(out):
+    """Relative momentum and energy drift over a run, from diagnostics.csv;
+    momentum relative to its scale sum m |v| (from the last snapshot)."""
+    rows = ct.read_diagnostics(out)
+    e0, e1 = rows[0]["e_tot"], rows[-1]["e_tot"]
+    p = max(abs(rows[-1][k] - rows[0][k]) for k in ("px", "py", "pz"))
+    last = sorted(out.glob("snapshot_0*.hdf5"))[-1]
+    with h5py.File(last) as f:
+        g = f["PartType0"]
+        scale = float(np.sum(g["Masses"][...] * np.linalg.norm(g["Velocities"][...], axis=1)))
+    return p / scale, abs(e1 - e0) / abs(e0), rows
+
+
+@pytest.fixture(scope="module")
+def sod_small(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sod")
+    ct.run(SOD, out, SOD_SMALL, timeout=900)
+    return out
+
+
+def test_sod_matches_the_exact_solution(sod_small):
+    r = validate_sod.analyse(sod_small / "snapshot_0002.hdf5")
+    assert r["time"] == pytest.approx(0.2, rel=1e-12)
+    # 100k particles give 0.0103 (scripts/validate_hydro.py); at a third
+    # of the resolution the bound is the issue's own, 0.025.
+    assert r["L1"] <= 0.025, r["L1"]
+    for name, f in r["features"].items():
+        assert abs(f["offset_in_h"]) <= 1.0, (name, f)
+    assert abs(r["plateau"]["u_rel"]) <= 0.05, r["plateau"]
+    assert abs(r["plateau"]["p_rel"]) <= 0.05, r["plateau"]
+
+
+def test_sod_conserves_momentum_and_energy(sod_small):
+    p, e, rows = conservation(sod_small)
+    assert p <= 1e-12, p
+    assert e <= 1e-3, e
+    assert "wall_force" in rows[0] and "wall_gravity" not in rows[0]
+    assert rows[-1]["time"] == pytest.approx(0.2, rel=1e-12)
+
+
+def test_sedov_shock_radius_and_compression(tmp_path):
+    out = tmp_path / "sedov"
+    ct.run(SEDOV, out, {"initial_conditions.n_particles": 32768}, timeout=900)
+    r = validate_sedov.analyse(out / "snapshot_0001.hdf5")
+    # 48^3 gives +4 % and a compression of 2.4 (scripts/validate_hydro.py);
+    # at 32^3 the kernel is 1.5x wider and the shock with it.
+    assert abs(r["R_rel_error"]) <= 0.08, r
+    assert r["peak_compression"] >= 1.8, r
+    p, e, _ = conservation(out)
+    assert p <= 1e-12 and e <= 1e-3, (p, e)
+
+
+def test_sod_two_ranks_match_one(tmp_path):
+    mpirun = shutil.which("mpirun")
+    assert mpirun, "mpirun not found (scripts/setup installs mpich)"
+    sets = {"initial_conditions.n_particles": 9216, "sph.neighbours.n": 100,
+            "time.end": 0.1, "output.snapshot_times": []}
+    one, two = tmp_path / "one", tmp_path / "two"
+    ct.run(SOD, one, sets, threads=1, timeout=600)
+    ct.run(SOD, two, sets, threads=1, mpirun=f"{mpirun} -n 2", timeout=600)
+    assert len(ct.read_diagnostics(one)) > 20
+    fields = ("Coordinates", "Velocities", "InternalEnergy", "Density", "SmoothingLength",
+              "Pressure", "PartitionOfUnity")
+    read = {}
+    for name, out in (("one", one), ("two", two)):
+        with h5py.File(out / "snapshot_0001.hdf5") as f:
+            g = f["PartType0"]
+            read[name] = by_id(g["ParticleIDs"][...], *(g[k][...] for k in fields))
+    for k, a, b in zip(("ParticleIDs",) + fields, read["one"], read["two"]):
+        assert np.array_equal(a, b), k
+
+
+def test_cold_blast_keeps_energy_positive(tmp_path):
+    """A blast into gas a million times colder than its centre."""
+    out = tmp_path / "cold"
+    ct.run(SEDOV, out, {"initial_conditions.n_particles": 4096, "sph.neighbours.n": 100,
+                        "initial_conditions.ambient_pressure": 1e-9, "time.end": 0.01},
+           timeout=600)
+    with h5py.File(out / "snapshot_0001.hdf5") as f:
+        g = f["PartType0"]
+        u, p = g["InternalEnergy"][...], g["Pressure"][...]
+    assert np.all(np.isfinite(u)) and np.all(u > 0)
+    assert p.max() / p.min() > 1e6
+
+
+@pytest.fixture(scope="module")
+def glass(tmp_path_factory):
+    """A 4096-particle glass (Wendland C4, n = 100, 120 damped steps)."""
+    path = tmp_path_factory.mktemp("glass") / "glass.hdf5"
+    ct.ic(ct.POU_SCENE, path, {"initial_conditions.generator": "glass",
+                                "initial_conditions.n_particles": 4096,
+                                "sph.neighbours.n": 100})
+    return path
+
+
+def test_glass_is_regular(glass):
+    from scipy.spatial import cKDTree
+    with h5py.File(glass) as f:
+        x = f["PartType0/Coordinates"][...]
+    d, _ = cKDTree(x, boxsize=1.0).query(x, k=2)
+    spacing = len(x) ** (-1 / 3)
+    assert d[:, 1].min() / spacing > 0.5
+    rng = np.random.default_rng(3)
+    y = rng.random(x.shape)
+    d2, _ = cKDTree(y, boxsize=1.0).query(y, k=2)
+    assert d2[:, 1].min() / spacing < 0.1  # Poisson points do come close
+
+
+@pytest.mark.parametrize("kernel,stays_regular", [("wendland_c4", True),
+                                                  ("cubic_spline", False)])
+def test_pairing_diagnostic_tells_kernels_apart(glass, tmp_path, kernel, stays_regular):
+    """A glass run at n = 400 for about five sound-crossing times of the
+    kernel (H = 0.29 of the box, c0 = 1): Wendland C4 keeps its particles
+    apart, the cubic spline pairs them up (the pairing instability; Dehnen
+    & Aly 2012), and the min_separation column shows which. (Measured: C4
+    stays at 0.76 of the spacing, the cubic spline falls to 0.13.)"""
+    scene = tmp_path / "pairing.toml"
+    scene.write_text(f"""
+[initial_conditions]
+generator = "file"
+file = "{glass}"
+[sph]
+kernel = "{kernel}"
+[sph.neighbours]
+n = 400
+[hydro]
+[eos]
+kind = "isothermal"
+c0 = 1.0
+[viscosity]
+alpha = 0.1
+[time]
+end = 1.6
+""")
+    out = tmp_path / kernel
+    ct.run(scene, out, timeout=900)
+    rows = ct.read_diagnostics(out)
+    first, last = rows[0]["min_separation"], rows[-1]["min_separation"]
+    assert first > 0.5, first
+    if stays_regular:
+        assert last > 0.5, f"{kernel}: smallest separation {last:.3f} of the spacing"
+    else:
+        assert last < 0.3, f"{kernel}: expected pairs, smallest separation {last:.3f}"
+
+
+def test_nan_stops_the_run_with_an_emergency_snapshot(tmp_path):
+    out = tmp_path / "nan"
+    argv = ct.command("run", SOD, out, {"initial_conditions.n_particles": 9216,
+                                        "sph.neighbours.n": 100})
+    proc = subprocess.run(argv, capture_output=True, text=True, timeout=300,
+                          env={**os.environ, "CONSPH_FAULT": "nan_force:0"})
+    assert proc.returncode == 1, proc.stderr
+    err = [ln for ln in proc.stderr.splitlines() if ln.startswith("error")]
+    assert len(err) == 1 and "step 2" in err[0] and "particle" in err[0], proc.stderr
+    assert "non-finite Velocities" in err[0] or "non-finite Acceleration" in err[0], err
+    assert (out / "snapshot_emergency.hdf5").is_file()
+
+
+def test_barotropic_gas_has_no_energy_equation(tmp_path):
+    """An isothermal tube: u is the compression energy c0^2 ln(rho/rho_ref)
+    of every particle at every output, never integrated."""
+    out = tmp_path / "iso"
+    ct.run(SOD, out, {"initial_conditions.n_particles": 9216, "sph.neighbours.n": 100,
+                      "eos.kind": "isothermal", "eos.c0": 1.0, "time.end": 0.05,
+                      "output.snapshot_times": []}, timeout=600)
+    with h5py.File(out / "snapshot_0001.hdf5") as f:
+        g = f["PartType0"]
+        u, rho, p = g["InternalEnergy"][...], g["Density"][...], g["Pressure"][...]
+    assert np.allclose(u, np.log(rho), rtol=0, atol=1e-12)
+    assert np.allclose(p, rho, rtol=1e-12)
+    rows = ct.read_diagnostics(out)
+    assert "wall_force" in rows[-1]
