@@ -2,7 +2,8 @@
 """Partition-of-unity experiment: how sigma(M0) falls with neighbour number n.
 
 For each particle distribution (``random``: Poisson, ``halton``: low
-discrepancy) and n = n_min, 2 n_min, ..., n_max (64 ... 2048 by default),
+discrepancy, and with ``--distributions ... glass`` a relaxed glass, made
+once per N by ``consph ic`` and read back as a file) and n = n_min, 2 n_min, ..., n_max (64 ... 2048 by default),
 runs the density-only scene ``problems/partition_of_unity.toml`` with N
 particles (64^3 by default), reads mean and standard deviation of M0 from the
 step-0 row of ``diagnostics.csv``, and:
@@ -33,6 +34,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import consph_tools as ct  # noqa: E402
 
 DISTRIBUTIONS = ("random", "halton")
+#: Every distribution the sweep knows (glass costs a relaxation run first).
+ALL_DISTRIBUTIONS = DISTRIBUTIONS + ("glass",)
+#: Neighbour number of the glass relaxation.
+GLASS_N = 128
 #: Accepted range of the fitted slope d log sigma(M0) / d log n.
 SLOPE_RANGE = {"random": (-0.65, -0.35), "halton": (-1.3, -0.8)}
 #: Accepted |mean M0 - 1| for n >= MEAN_N_MIN.
@@ -56,9 +61,19 @@ def sweep(out: Path, n_particles: int, ns, distributions=DISTRIBUTIONS,
     """Run every (distribution, n); return rows of the results table."""
     rows = []
     for dist in distributions:
+        source = {"initial_conditions.generator": dist}
+        if dist == "glass":
+            glass = Path(out) / f"glass_N{n_particles}.hdf5"
+            if not glass.is_file():
+                seconds = ct.ic(scene, glass, {"initial_conditions.generator": "glass",
+                                               "initial_conditions.n_particles": int(n_particles),
+                                               "sph.neighbours.n": GLASS_N})
+                log(f"  glass N={n_particles} relaxed in {seconds:.1f} s: {glass}")
+            source = {"initial_conditions.generator": "file",
+                      "initial_conditions.file": str(glass)}
         for n in ns:
             run_dir = Path(out) / f"{dist}_N{n_particles}_n{n}"
-            sets = {"initial_conditions.generator": dist,
+            sets = {**source,
                     "initial_conditions.n_particles": int(n_particles),
                     "sph.neighbours.n": int(n), **(extra_sets or {})}
             seconds = ct.run(scene, run_dir, sets, threads=threads,
@@ -99,12 +114,15 @@ def checks(rows, fit_min=256, fit_max=2048) -> list[tuple[str, bool, str]]:
     """(name, ok, detail) for the slope and mean-M0 checks."""
     results = []
     for dist, slope in slopes(rows, fit_min, fit_max).items():
+        if dist not in SLOPE_RANGE:
+            results.append((f"slope {dist}", True, f"{slope:+.3f} (reported, not checked)"))
+            continue
         lo, hi = SLOPE_RANGE[dist]
         results.append((f"slope {dist}", lo <= slope <= hi,
                         f"{slope:+.3f} over n in [{fit_min}, {fit_max}], "
                         f"expected [{lo}, {hi}]"))
     for r in rows:
-        if r["n"] >= MEAN_N_MIN:
+        if r["n"] >= MEAN_N_MIN and r["distribution"] in MEAN_TOL:
             tol = MEAN_TOL[r["distribution"]]
             dev = abs(r["mean_m0"] - 1.0)
             results.append((f"mean M0 {r['distribution']} n={r['n']}", dev <= tol,
@@ -123,7 +141,7 @@ def plot(rows, path: Path, n_particles: int) -> None:
 
     fig, (ax, cost) = plt.subplots(1, 2, figsize=(11, 4.5))
     refs = {"random": (0.5, ":", "$n^{-1/2}$"), "halton": (1.0, "--", "$n^{-1}$")}
-    for dist, marker in zip(DISTRIBUTIONS, "os"):
+    for dist, marker in zip(ALL_DISTRIBUTIONS, "os^"):
         sel = sorted((r for r in rows if r["distribution"] == dist), key=lambda r: r["n"])
         if not sel:
             continue
@@ -131,8 +149,9 @@ def plot(rows, path: Path, n_particles: int) -> None:
         s = np.array([r["sigma_m0"] for r in sel], float)
         t = np.array([r["seconds"] for r in sel], float)
         ax.loglog(n, s, marker + "-", label=dist)
-        power, style, label = refs[dist]  # reference slope, a little below the data
-        ax.loglog(n, 0.7 * s[-1] * (n / n[-1]) ** -power, "k" + style, lw=0.8, label=label)
+        if dist in refs:  # reference slope, a little below the data
+            power, style, label = refs[dist]
+            ax.loglog(n, 0.7 * s[-1] * (n / n[-1]) ** -power, "k" + style, lw=0.8, label=label)
         cost.loglog(t, s, marker + "-", label=dist)
         for ni, ti, si in zip(n, t, s):
             cost.annotate(f"{ni:g}", (ti, si), textcoords="offset points", xytext=(4, 4),
@@ -163,7 +182,7 @@ def main(argv=None) -> int:
     p.add_argument("--fit-min", type=int, default=256)
     p.add_argument("--fit-max", type=int, default=2048)
     p.add_argument("--distributions", nargs="+", default=list(DISTRIBUTIONS),
-                   choices=DISTRIBUTIONS)
+                   choices=ALL_DISTRIBUTIONS)
     p.add_argument("--out", type=Path, default=ct.REPO / "output" / "pou_scaling")
     p.add_argument("--scene", type=Path, default=ct.POU_SCENE)
     p.add_argument("--binary", default=None, help="default target/release/consph")

@@ -197,3 +197,43 @@ def test_barotropic_gas_has_no_energy_equation(tmp_path):
     assert np.allclose(p, rho, rtol=1e-12)
     rows = ct.read_diagnostics(out)
     assert "wall_force" in rows[-1]
+
+
+def test_clustered_hydro_two_ranks_match_one(tmp_path):
+    """The scatter side on two ranks where H varies 67-fold: a
+    Plummer sphere of isothermal gas (no gravity) for a few steps; every
+    field identical to one rank's, bit for bit."""
+    mpirun = shutil.which("mpirun")
+    assert mpirun, "mpirun not found (scripts/setup installs mpich)"
+    scene = tmp_path / "plummer_gas.toml"
+    scene.write_text("""
+[initial_conditions]
+generator = "plummer"
+n_particles = 20000
+[sph.neighbours]
+n = 100
+[hydro]
+[eos]
+kind = "isothermal"
+c0 = 0.5
+[viscosity]
+alpha = 1.0
+[time]
+end = 0.05
+""")
+    one, two = tmp_path / "one", tmp_path / "two"
+    ct.run(scene, one, threads=1, timeout=600)
+    ct.run(scene, two, threads=1, mpirun=f"{mpirun} -n 2", timeout=600)
+    rows = ct.read_diagnostics(two)
+    assert len(rows) > 3 and rows[-1]["ghosts"] > 0
+    with h5py.File(one / "snapshot_0000.hdf5") as f:
+        h = f["PartType0/SmoothingLength"][...]
+    assert h.max() / h.min() > 50, "H should vary by well over an order of magnitude"
+    fields = ("Coordinates", "Velocities", "InternalEnergy", "Density", "SmoothingLength")
+    read = {}
+    for name, out in (("one", one), ("two", two)):
+        with h5py.File(out / "snapshot_0001.hdf5") as f:
+            g = f["PartType0"]
+            read[name] = by_id(g["ParticleIDs"][...], *(g[k][...] for k in fields))
+    for k, a, b in zip(("ParticleIDs",) + fields, read["one"], read["two"]):
+        assert np.array_equal(a, b), k

@@ -2,6 +2,7 @@
 //! Benchmarks, not tests: compare the printed ratios within one run.
 
 mod density;
+mod force;
 
 use clap::{Args, ValueEnum};
 
@@ -10,6 +11,8 @@ use clap::{Args, ValueEnum};
 pub enum BenchLoop {
     /// The h solve with density, and the partition-of-unity pass.
     Density,
+    /// The hydrodynamic force loop.
+    Force,
 }
 
 /// Options of `consph bench`.
@@ -39,5 +42,6 @@ pub struct BenchArgs {
 pub fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
     match args.which {
         BenchLoop::Density => density::run(args, threads),
+        BenchLoop::Force => force::run(args, threads),
     }
 }

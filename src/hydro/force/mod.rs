@@ -55,7 +55,10 @@ struct Gathered {
     x: [Vec<f64>; 3],
     v: [Vec<f64>; 3],
     m: Vec<f64>,
-    h: Vec<f64>,
+    /// H², 1/H and σ/H⁵ of each candidate.
+    h2: Vec<f64>,
+    inv_h: Vec<f64>,
+    norm: Vec<f64>,
     /// f P / ρ².
     pt: Vec<f64>,
     c: Vec<f64>,
@@ -67,7 +70,7 @@ struct Gathered {
 }
 
 impl Gathered {
-    fn fill(&mut self, p: &Particles, pt: &[f64]) {
+    fn fill(&mut self, p: &Particles, pt: &[f64], sigma: f64) {
         let n = self.idx.len();
         macro_rules! refill {
             ($dst:expr, $f:expr) => {{
@@ -83,7 +86,9 @@ impl Gathered {
             refill!(self.v[d], |i: usize| p.vel[i][d]);
         }
         refill!(self.m, |i: usize| p.mass[i]);
-        refill!(self.h, |i: usize| p.h[i]);
+        refill!(self.h2, |i: usize| p.h[i] * p.h[i]);
+        refill!(self.inv_h, |i: usize| 1.0 / p.h[i]);
+        refill!(self.norm, |i: usize| sigma / p.h[i].powi(5));
         refill!(self.pt, |i: usize| pt[i]);
         refill!(self.c, |i: usize| p.sound_speed[i]);
         refill!(self.rho, |i: usize| p.rho[i]);
@@ -115,7 +120,7 @@ pub fn hydro_forces<K: Kernel, B: Boundary>(
             let g_hmax = parts.h[g.range()].iter().copied().fold(0.0, f64::max);
             gath.idx.clear();
             tree.candidates(bnd, g, g_hmax, &parts.pos, &parts.h, &mut gath.idx);
-            gath.fill(parts, &pt);
+            gath.fill(parts, &pt, K::SIGMA);
             let out = crate::simd::best(
                 #[inline(always)]
                 || {
@@ -150,7 +155,9 @@ fn particle_force<K: Kernel, B: Boundary>(
     let (alpha_a, bal_a, ua, pa) = (p.alpha[a], p.balsara[a], p.u[a], p.pressure[a]);
     let ha2 = ha * ha;
     let inv_ha = 1.0 / ha;
-    let norm_a = K::SIGMA * inv_ha.powi(5);
+    // The same expressions as the candidates' (`Gathered::fill`), so that a
+    // pair sees the same kernel values from both ends.
+    let norm_a = K::SIGMA / ha.powi(5);
     let (beta, alpha_u) = (visc.beta, visc.conductivity);
     let mut acc = [[0.0; LANES]; 3];
     let mut du = [0.0; LANES];
@@ -165,16 +172,14 @@ fn particle_force<K: Kernel, B: Boundary>(
         let dy = bnd.separation(xa[1] - g.x[1][j], 1);
         let dz = bnd.separation(xa[2] - g.x[2][j], 2);
         let r2 = dx * dx + dy * dy + dz * dz;
-        let hb = g.h[j];
-        if r2 >= ha2.max(hb * hb) || g.idx[j] as usize == a {
+        if r2 >= ha2.max(g.h2[j]) || g.idx[j] as usize == a {
             return;
         }
         let l = pairs as usize % LANES;
         pairs += 1;
         let r = r2.sqrt();
-        let inv_hb = 1.0 / hb;
         let dwa = norm_a * K::df_over_q((r * inv_ha).min(1.0));
-        let dwb = K::SIGMA * inv_hb.powi(5) * K::df_over_q((r * inv_hb).min(1.0));
+        let dwb = g.norm[j] * K::df_over_q((r * g.inv_h[j]).min(1.0));
         let m = g.m[j];
         let (dvx, dvy, dvz) = (va[0] - g.v[0][j], va[1] - g.v[1][j], va[2] - g.v[2][j]);
         let vdx = dvx * dx + dvy * dy + dvz * dz;

@@ -1,0 +1,108 @@
+//! The force benchmark: the hydrodynamic force loop (pressure with grad-h
+//! terms, viscosity with the Balsara factor, conduction) over every pair
+//! with r < max(H_a, H_b), after an h solve, at several n; reported as pair
+//! interactions per second per core, with the share of the candidate
+//! search (the scatter tree) and the gradient pass (M0, ∇·v, ∇×v) beside
+//! it.
+
+use super::BenchArgs;
+use crate::domain::{build_groups, sort_order};
+use crate::hydro::density::{first_guess, solve_density, DensityParams};
+use crate::hydro::force::{hydro_forces, ViscosityParams};
+use crate::hydro::partition_of_unity::partition_of_unity;
+use crate::kernel::WendlandC4;
+use crate::neighbours::{NeighbourTree, Periodic, ScatterTree, SimBox};
+use crate::particles::Particles;
+use crate::problems::{random_positions, Rng};
+use rayon::prelude::*;
+use std::time::Instant;
+
+pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
+    let n = args.n_particles as usize;
+    let pos = random_positions(n, [1.0; 3], 1);
+    let mut rng = Rng::new(7);
+    let vel = (0..n)
+        .map(|_| {
+            [
+                rng.uniform() - 0.5,
+                rng.uniform() - 0.5,
+                rng.uniform() - 0.5,
+            ]
+        })
+        .collect();
+    let mut p = Particles::new(
+        (1..=n as u64).collect(),
+        pos,
+        vel,
+        vec![1.0 / n as f64; n],
+        vec![1.0; n],
+    );
+    let sim_box = SimBox {
+        lo: [0.0; 3],
+        size: [1.0; 3],
+        periodic: true,
+    };
+    let bnd = Periodic { size: [1.0; 3] };
+    let (keys, order) = sort_order(&p.pos, &p.id, &sim_box);
+    p.permute(&order);
+    let groups = build_groups(&keys, &p.pos, args.group_size);
+    let tree = NeighbourTree::build(&groups, &sim_box);
+    let visc = ViscosityParams {
+        conductivity: 0.5,
+        ..ViscosityParams::default()
+    };
+    println!(
+        "force benchmark: N = {n}, random, periodic box, Wendland C4, ideal gas, \
+         α = 1 + Balsara + conduction, {threads} thread(s)"
+    );
+    println!(
+        "{:>6} {:>9} {:>12} {:>10} {:>10} {:>12}",
+        "n", "force s", "pairs/s/c", "search %", "grad s", "pairs/part"
+    );
+    for &nn in &args.neighbours {
+        let h_max = 0.5 * (1.0 - 1e-12);
+        p.h = first_guess(&keys, &sim_box, nn, h_max);
+        let params = DensityParams {
+            n_target: nn,
+            tolerance: 1e-6,
+            h_max,
+        };
+        solve_density::<WendlandC4, _>(&bnd, &mut p, &groups, &tree, &params, &())
+            .map_err(|e| e.to_string())?;
+        for i in 0..n {
+            p.pressure[i] = 2.0 / 3.0 * p.rho[i] * p.u[i];
+            p.sound_speed[i] = (5.0 / 3.0 * p.pressure[i] / p.rho[i]).sqrt();
+            p.alpha[i] = 1.0;
+        }
+        let t = Instant::now();
+        partition_of_unity::<WendlandC4, _, true>(&bnd, &mut p, &groups, &tree, &());
+        let grad_s = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let scatter = ScatterTree::build(&groups, &p.h);
+        let found: usize = groups
+            .par_iter()
+            .map_init(Vec::new, |v: &mut Vec<u32>, g| {
+                v.clear();
+                let hm = p.h[g.range()].iter().copied().fold(0.0, f64::max);
+                scatter.candidates(&bnd, g, hm, &p.pos, &p.h, v);
+                v.len()
+            })
+            .sum();
+        let search_s = t.elapsed().as_secs_f64();
+        assert!(found > 0);
+        let t = Instant::now();
+        let out = hydro_forces::<WendlandC4, _>(&bnd, &p, &groups, &scatter, &visc, &());
+        let force_s = t.elapsed().as_secs_f64();
+        let pairs: u64 = out.iter().map(|f| f.pairs as u64).sum();
+        println!(
+            "{:>6} {:>9.3} {:>12.3e} {:>9.1}% {:>10.3} {:>12.1}",
+            nn,
+            force_s,
+            pairs as f64 / force_s / threads as f64,
+            100.0 * search_s / force_s,
+            grad_s,
+            pairs as f64 / n as f64
+        );
+    }
+    Ok(())
+}
