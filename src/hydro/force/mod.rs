@@ -167,13 +167,13 @@ fn particle_force<K: Kernel, B: Boundary>(
     // The lane of a pair is its rank among the pairs that contribute, not
     // its place among the candidates: the candidate superset differs
     // between rank counts, the pairs do not.
-    let mut term = |j: usize| {
+    for j in 0..n {
         let dx = bnd.separation(xa[0] - g.x[0][j], 0);
         let dy = bnd.separation(xa[1] - g.x[1][j], 1);
         let dz = bnd.separation(xa[2] - g.x[2][j], 2);
         let r2 = dx * dx + dy * dy + dz * dz;
         if r2 >= ha2.max(g.h2[j]) || g.idx[j] as usize == a {
-            return;
+            continue;
         }
         let l = pairs as usize % LANES;
         pairs += 1;
@@ -207,9 +207,6 @@ fn particle_force<K: Kernel, B: Boundary>(
         acc[1][l] -= m * fp * dy;
         acc[2][l] -= m * fp * dz;
         du[l] += m * e;
-    };
-    for j in 0..n {
-        term(j);
     }
     let sum = |v: [f64; LANES]| (v[0] + v[1]) + (v[2] + v[3]);
     ForceOut {
