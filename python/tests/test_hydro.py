@@ -237,3 +237,23 @@ end = 0.05
             read[name] = by_id(g["ParticleIDs"][...], *(g[k][...] for k in fields))
     for k, a, b in zip(("ParticleIDs",) + fields, read["one"], read["two"]):
         assert np.array_equal(a, b), k
+
+
+def test_viscosity_switch_rises_at_the_shock_only(tmp_path):
+    """Morris & Monaghan (1997): α decays to alpha_min in smooth flow and
+    rises where the gas is compressed."""
+    out = tmp_path / "switch"
+    ct.run(SOD, out, {"initial_conditions.n_particles": 9216, "sph.neighbours.n": 100,
+                      "viscosity.switch": "morris_monaghan", "viscosity.alpha_min": 0.05,
+                      "output.snapshot_times": []}, timeout=600)
+    r = validate_sod.analyse(out / "snapshot_0001.hdf5")
+    with h5py.File(out / "snapshot_0001.hdf5") as f:
+        g = f["PartType0"]
+        x, alpha = g["Coordinates"][:, 0], g["ViscosityAlpha"][...]
+    shock = r["features"]["shock"]["exact"]
+    h = r["features"]["shock"]["h"]
+    quiet = (x > 0.3) & (x < 0.6)  # undisturbed left gas
+    near = np.abs(x - shock) < h
+    assert np.median(alpha[quiet]) < 0.06, np.median(alpha[quiet])
+    assert alpha[near].max() > 0.3, alpha[near].max()
+    assert r["L1"] <= 0.03, r["L1"]

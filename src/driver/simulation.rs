@@ -168,6 +168,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         let mut c = self.compute(&mut traffic)?;
         let mut summary = self.report(&mut csv, 0.0, &c, Some(0), t_step, traffic)?;
         let mut snapshot = 1;
+        let bar = self.run_bar();
         loop {
             let stop = output.next_snapshot_after(self.time).min(time.end);
             let dt = time.next_dt(self.time, c.dt_wanted, stop);
@@ -199,7 +200,13 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             let index = at_output.then_some(snapshot);
             summary = self.report(&mut csv, dt, &c, index, t_step, traffic)?;
             snapshot += at_output as usize;
+            bar.set_position((1000.0 * self.time / time.end).round() as u64);
+            bar.set_message(format!(
+                "step {} t = {:.4e} dt = {dt:.3e}",
+                self.step, self.time
+            ));
         }
+        bar.finish_and_clear();
         self.flush_timers();
         summary.steps = self.step;
         summary.timers = self.total;
@@ -376,8 +383,9 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
     /// stderr is a terminal, hidden (and nearly free) otherwise.
     fn stage_bar(&self, what: &'static str) -> ProgressBar {
         let n = self.halo.local.len() as u64;
-        let shown = self.opts.verbose && self.comm.is_root() && std::io::stderr().is_terminal();
-        if !shown {
+        // A run of many steps shows one bar over time instead.
+        let stepping = self.plan.loaded.scene.time.end > 0.0;
+        if !self.shows_bars() || stepping {
             return ProgressBar::hidden();
         }
         let bar = ProgressBar::new(n);
@@ -388,6 +396,28 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             .expect("valid template"),
         );
         bar.set_message(what);
+        bar
+    }
+
+    /// Bars are drawn on rank 0 of a verbose run when stderr is a terminal.
+    fn shows_bars(&self) -> bool {
+        self.opts.verbose && self.comm.is_root() && std::io::stderr().is_terminal()
+    }
+
+    /// The bar over simulated time of a run with steps (hidden when bars
+    /// are not shown): position in thousandths of `time.end`.
+    fn run_bar(&self) -> ProgressBar {
+        let end = self.plan.loaded.scene.time.end;
+        if !self.shows_bars() || end <= 0.0 {
+            return ProgressBar::hidden();
+        }
+        let bar = ProgressBar::new(1000);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "  [{elapsed_precise}] {wide_bar} {percent:>3}% eta {eta}  {msg}",
+            )
+            .expect("valid template"),
+        );
         bar
     }
 

@@ -112,7 +112,7 @@ fn group(f: &File, name: &str) -> hdf5::Result<Group> {
 type F64Field = (&'static str, &'static str, Dims, fn(&Particles) -> &[f64]);
 
 /// The scalar f64 datasets of `/PartType0`.
-const F64_FIELDS: [F64Field; 6] = [
+const F64_FIELDS: [F64Field; 7] = [
     ("Masses", "Masses of the particles", Dims(1, 0, 0), |p| {
         &p.mass
     }),
@@ -135,6 +135,12 @@ const F64_FIELDS: [F64Field; 6] = [
         |p| &p.u,
     ),
     ("Pressure", "Pressure", Dims(1, -1, -2), |p| &p.pressure),
+    (
+        "ViscosityAlpha",
+        "Artificial-viscosity coefficient α (fixed, or evolved by the Morris & Monaghan switch)",
+        Dims(0, 0, 0),
+        |p| &p.alpha,
+    ),
     (
         "PartitionOfUnity",
         "M0 = Σ_b (m_b/ρ_b) W(r_ab, H_a), self term included (1 for an exact partition of unity)",
