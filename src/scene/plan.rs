@@ -348,12 +348,24 @@ impl RunPlan {
         }
         // Density: ~5 h iterations over ~3–5 n candidates each; M0: one pass.
         // Later steps start from the last H: ~2 iterations.
-        let evals = self.n_particles as f64 * self.n_neighbours * (6.0 + 3.0 * steps);
-        let _ = writeln!(
-            s,
-            "cost       ≈ {evals:.2e} kernel evaluations; ≈ {:.0} MB of particle data",
-            self.n_particles as f64 * 240.0 / 1e6
-        );
+        let nn = self.n_particles as f64 * self.n_neighbours;
+        let memory = self.n_particles as f64 * 400.0 / 1e6;
+        if self.hydro.is_some() {
+            // Per step: ~2 h iterations, the gradient pass, the force loop
+            // (about 2 n pairs with r < max(H_a, H_b)).
+            let _ = writeln!(
+                s,
+                "cost       ≈ {:.2e} kernel evaluations per step (steps set by the Courant \
+                 condition); ≈ {memory:.0} MB of particle data",
+                nn * 5.0
+            );
+        } else {
+            let _ = writeln!(
+                s,
+                "cost       ≈ {:.2e} kernel evaluations; ≈ {memory:.0} MB of particle data",
+                nn * (6.0 + 3.0 * steps)
+            );
+        }
         let _ = writeln!(s, "parameters");
         for (k, v) in &self.params {
             let _ = writeln!(s, "  {k} = {v}");
