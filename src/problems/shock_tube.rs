@@ -31,14 +31,31 @@ pub fn shock_tube(
     right: &TubeState,
     gamma: f64,
 ) -> Result<Particles, String> {
-    let fits = (1..4096u64).map(|c| (c, counts(c, size, left, right)));
-    let Some((_, c)) = fits.clone().find(|(_, c)| total(c) == n) else {
-        let mut near: Vec<u64> = fits.map(|(_, c)| total(&c)).collect();
+    // Lattice pairs whose particle numbers carry the density ratio to 0.1 %
+    // with equal masses.
+    let half_volume = 0.5 * size[0] * size[1] * size[2];
+    let carries_ratio = |c: &[[u64; 3]; 2]| {
+        let (nl, nr) = (
+            c[0].iter().product::<u64>() as f64,
+            c[1].iter().product::<u64>() as f64,
+        );
+        let rho_right = left.density * nr / nl;
+        (rho_right / right.density - 1.0).abs() < 1e-3 && half_volume > 0.0
+    };
+    let fits = (1..4096u64)
+        .map(|c| counts(c, size, left, right))
+        .filter(|c| carries_ratio(c));
+    let Some(c) = fits.clone().find(|c| total(c) == n) else {
+        let mut near: Vec<u64> = fits.map(|c| total(&c)).collect();
         near.sort_by_key(|&m| m.abs_diff(n));
+        near.dedup();
         return Err(format!(
-            "initial_conditions.n_particles = {n}: two lattices (left and right states) in \
-             this box hold N = {} or {} particles (nearest); use one of those",
-            near[0], near[1]
+            "initial_conditions.n_particles = {n}: two lattices of equal-mass particles \
+             that carry the density ratio {} in this box hold N = {} particles (nearest; \
+             also {}); use one of those",
+            left.density / right.density,
+            near.first().copied().unwrap_or(0),
+            near.get(1).copied().unwrap_or(0)
         ));
     };
     let half = 0.5 * size[0];
@@ -98,6 +115,6 @@ mod tests {
         assert!((rho_right - 0.125).abs() < 1e-12);
         assert!((p.u[0] - 1.5).abs() < 1e-12 && (p.u[p.len() - 1] - 1.2).abs() < 1e-12);
         let e = shock_tube(100_000, size, &l, &r, 5.0 / 3.0).unwrap_err();
-        assert!(e.contains("104976"), "{e}");
+        assert!(e.contains("N = 104976"), "{e}");
     }
 }
