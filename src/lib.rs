@@ -13,6 +13,7 @@ pub mod domain;
 pub mod driver;
 pub mod eos;
 pub mod fault;
+pub mod gravity;
 pub mod hydro;
 pub mod integrate;
 pub mod io;

@@ -74,6 +74,9 @@ pub fn write_ic(path: &Path, pos: &[[f64; 3]], mass: &[f64], box_size: Option<f6
             .write_scalar(&b)
             .unwrap();
     }
+    // Closed (and its file lock released) before the binary opens it.
+    drop(g);
+    f.close().unwrap();
 }
 
 /// A dataset of a snapshot as f64 values.

@@ -1,0 +1,41 @@
+//! Self-gravity: softened kernels, direct summation, an octree with
+//! quadrupole moments, and the tree walk (DESIGN.md §1 and §4).
+//!
+//! The pieces, each in its own file:
+//!
+//! * [`softening`]: the force and potential of a point mass spread over the
+//!   SPH kernel (Price & Monaghan 2007), Newtonian beyond the softening
+//!   length ε (the kernel's support radius), with ∂φ/∂ε for adaptive
+//!   softening and the Plummer-equivalent length (Dehnen 2001);
+//! * [`direct`]: O(N²) direct summation with the symmetrised pair softening,
+//!   the reference the tree is tested against;
+//! * [`multipole`]: monopole and traceless quadrupole moments and their far
+//!   field (Hernquist 1987);
+//! * [`octree`]: the tree, built by recursive subdivision, each node with its
+//!   cube, moments and largest softening;
+//! * [`walk`]: the walk with the geometric or relative (Springel 2005)
+//!   opening criterion, parallel over targets.
+//!
+//! G is always a parameter (`g_const`), so the same code runs in any units.
+//! Everything here is single-process. Still to come: the driver wiring
+//! (a gravity stage behind the pipeline's `None` implementation, with its
+//! timer, and |a_old| kept between steps for the relative criterion); the
+//! locally essential tree across ranks (DESIGN.md §4: each rank exports the
+//! nodes that pass the opening criterion as seen from another rank's domain
+//! box, and particles where a leaf must be opened); and adaptive softening
+//! in the pipeline (ε = H with the ∂φ/∂ε grad-h terms of Price & Monaghan
+//! 2007 folded into the SPH force loop).
+
+pub mod direct;
+pub mod multipole;
+pub mod octree;
+pub mod softening;
+pub mod walk;
+
+#[cfg(test)]
+mod tests;
+
+pub use direct::{direct_sum, potential_energy};
+pub use octree::{Node, Octree, DEFAULT_LEAF_SIZE};
+pub use softening::{dphi_deps, force_factor, plummer_equivalent, potential, Softening};
+pub use walk::{accelerations, Opening};
