@@ -75,8 +75,11 @@ pub fn moments<K: Kernel, B: Boundary, const VEL: bool>(
         .copied()
         .filter(|&r2| r2 > 0.0)
         .fold(h2, f64::min);
-    let chunks = k / LANES;
-    let mut term = |l: usize, j: usize| {
+    // Lane j mod LANES, and lane 0 for the tail past the last full chunk
+    // (the order of `density_sums`).
+    let full = k / LANES * LANES;
+    for j in 0..k {
+        let l = if j < full { j % LANES } else { 0 };
         let q = (r2s[j] * inv_h2).sqrt().min(1.0);
         let dfq = K::df_over_q(q);
         let f = ws[j] * K::f(q);
@@ -98,14 +101,6 @@ pub fn moments<K: Kernel, B: Boundary, const VEL: bool>(
         m1[0][l] += f * dx[j];
         m1[1][l] += f * dy[j];
         m1[2][l] += f * dz[j];
-    };
-    for c in 0..chunks {
-        for l in 0..LANES {
-            term(l, c * LANES + l);
-        }
-    }
-    for j in chunks * LANES..k {
-        term(0, j);
     }
     let grad = [lane_sum(g[0]), lane_sum(g[1]), lane_sum(g[2])];
     let first = [lane_sum(m1[0]), lane_sum(m1[1]), lane_sum(m1[2])];

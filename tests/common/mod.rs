@@ -6,9 +6,15 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// The consph binary under test.
+/// The consph binary under test. HDF5 file locking is off in the child: the
+/// tests run in parallel threads, and a child forked while another thread
+/// has an HDF5 file open inherits that descriptor and its lock, which then
+/// outlives the writer's close and makes the other test's run fail with
+/// "unable to lock file" (errno 11).
 pub fn consph() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_consph"))
+    let mut c = Command::new(env!("CARGO_BIN_EXE_consph"));
+    c.env("HDF5_USE_FILE_LOCKING", "FALSE");
+    c
 }
 
 /// A fresh scratch folder, removed first if it exists.
