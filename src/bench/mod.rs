@@ -3,6 +3,7 @@
 
 mod density;
 mod force;
+mod gravity;
 
 use clap::{Args, ValueEnum};
 
@@ -13,6 +14,8 @@ pub enum BenchLoop {
     Density,
     /// The hydrodynamic force loop.
     Force,
+    /// The gravity tree against direct summation (accuracy and time).
+    Gravity,
 }
 
 /// Options of `consph bench`.
@@ -43,5 +46,6 @@ pub fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
     match args.which {
         BenchLoop::Density => density::run(args, threads),
         BenchLoop::Force => force::run(args, threads),
+        BenchLoop::Gravity => gravity::run(args, threads),
     }
 }
