@@ -257,3 +257,18 @@ def test_viscosity_switch_rises_at_the_shock_only(tmp_path):
     assert np.median(alpha[quiet]) < 0.06, np.median(alpha[quiet])
     assert alpha[near].max() > 0.3, alpha[near].max()
     assert r["L1"] <= 0.03, r["L1"]
+
+
+def test_snapshots_land_on_their_times(tmp_path):
+    """output.snapshot_times and output.snapshot_every shorten the steps
+    that would pass them; the first and the last snapshot are always
+    written."""
+    out = tmp_path / "times"
+    ct.run(SOD, out, {"initial_conditions.n_particles": 9216, "sph.neighbours.n": 100,
+                      "time.end": 0.1, "output.snapshot_times": [0.05],
+                      "output.snapshot_every": 0.04}, timeout=600)
+    times = []
+    for path in sorted(out.glob("snapshot_0*.hdf5")):
+        with h5py.File(path) as f:
+            times.append(float(f["Header"].attrs["Time"]))
+    assert times == pytest.approx([0.0, 0.04, 0.05, 0.08, 0.1], rel=1e-12, abs=1e-15)
