@@ -149,3 +149,32 @@ def fit_slope(x, y, x_min=None, x_max=None) -> float:
         raise ValueError(f"need >= 2 points in [{x_min}, {x_max}], got {keep.sum()}")
     slope, _ = np.polyfit(np.log(x[keep]), np.log(y[keep]), 1)
     return float(slope)
+
+
+def conservation(out) -> tuple[float, float]:
+    """Momentum and energy drift of the run in *out*, from its diagnostics:
+    max |p(end) - p(0)| over components relative to the scale sum m |v| of
+    the last snapshot, and |e_tot(end) - e_tot(0)| / |e_tot(0)|."""
+    import h5py
+    out = Path(out)
+    rows = read_diagnostics(out)
+    e0, e1 = rows[0]["e_tot"], rows[-1]["e_tot"]
+    dp = max(abs(rows[-1][k] - rows[0][k]) for k in ("px", "py", "pz"))
+    last = sorted(out.glob("snapshot_0*.hdf5"))[-1]
+    with h5py.File(last) as f:
+        g = f["PartType0"]
+        scale = float(np.sum(g["Masses"][...] * np.linalg.norm(g["Velocities"][...], axis=1)))
+    return dp / scale, abs(e1 - e0) / abs(e0)
+
+
+def differing_fields(snapshot_a, snapshot_b, fields) -> list[str]:
+    """The datasets of /PartType0 that differ (bit for bit) between two
+    snapshots: "row order" when the ParticleIDs rows differ, else each of
+    *fields* that is not identical."""
+    import h5py
+    with h5py.File(snapshot_a) as a, h5py.File(snapshot_b) as b:
+        ga, gb = a["PartType0"], b["PartType0"]
+        if not np.array_equal(ga["ParticleIDs"][...], gb["ParticleIDs"][...]):
+            return ["row order"]
+        return [k for k in fields if not np.array_equal(ga[k][...], gb[k][...])]
+

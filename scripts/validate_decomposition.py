@@ -26,8 +26,6 @@ import sys
 import tempfile
 from pathlib import Path
 
-import h5py
-import numpy as np
 
 import consph_tools as ct
 
@@ -36,20 +34,6 @@ PLUMMER = {"initial_conditions.generator": "plummer",
            "initial_conditions.n_particles": 100_000,
            "initial_conditions.boundary": "open",
            "sph.neighbours.n": 200}
-
-
-def read(path):
-    with h5py.File(path, "r") as f:
-        g = f["PartType0"]
-        return g["ParticleIDs"][...], {k: g[k][...] for k in FIELDS}
-
-
-def same(a, b) -> list[str]:
-    """Names of the fields that differ (row order included)."""
-    (ia, fa), (ib, fb) = a, b
-    if not np.array_equal(ia, ib):
-        return ["row order / ParticleIDs"]
-    return [k for k in FIELDS if not np.array_equal(fa[k], fb[k])]
 
 
 def stage(row, name):
@@ -78,8 +62,8 @@ def main() -> int:
             secs = ct.run(scene, out, sets, threads=threads,
                           mpirun=None if ranks == 1 else f"{mpirun} -n {ranks}")
             row = ct.step_row(out, 0)
-            snap = read(out / "snapshot_0000.hdf5")
-            diff = [] if ref is None else same(ref, snap)
+            snap = out / "snapshot_0000.hdf5"
+            diff = [] if ref is None else ct.differing_fields(ref, snap, FIELDS)
             ref = ref or snap
             bad = diff or row["imbalance"] > 1.10
             ok &= not bad

@@ -29,7 +29,6 @@ import shutil
 import sys
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 import consph_tools as ct
@@ -40,15 +39,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def conservation(out: Path) -> tuple[float, float, float, int]:
+    """Momentum and energy drift (consph_tools.conservation), the mean wall
+    time per step, and the number of steps."""
     rows = ct.read_diagnostics(out)
-    e0, e1 = rows[0]["e_tot"], rows[-1]["e_tot"]
-    dp = max(abs(rows[-1][k] - rows[0][k]) for k in ("px", "py", "pz"))
-    last = sorted(out.glob("snapshot_0*.hdf5"))[-1]
-    with h5py.File(last) as f:
-        g = f["PartType0"]
-        scale = float(np.sum(g["Masses"][...] * np.linalg.norm(g["Velocities"][...], axis=1)))
     per_step = float(np.mean([r["wall_step"] for r in rows[1:]]))
-    return dp / scale, abs(e1 - e0) / abs(e0), per_step, len(rows) - 1
+    return (*ct.conservation(out), per_step, len(rows) - 1)
 
 
 def check(ok: bool, text: str) -> bool:
@@ -108,10 +103,8 @@ def main() -> int:
         ct.run(ROOT / "problems" / "sod.toml", two, sets, threads=1, mpirun=f"{mpirun} -n 2")
         fields = ("Coordinates", "Velocities", "InternalEnergy", "Density",
                   "SmoothingLength", "Pressure", "PartitionOfUnity", "NeighbourCount")
-        with h5py.File(one / "snapshot_0001.hdf5") as a, h5py.File(two / "snapshot_0001.hdf5") as b:
-            ia, ib = a["PartType0/ParticleIDs"][...], b["PartType0/ParticleIDs"][...]
-            same = np.array_equal(ia, ib) and all(
-                np.array_equal(a["PartType0"][k][...], b["PartType0"][k][...]) for k in fields)
+        same = not ct.differing_fields(one / "snapshot_0001.hdf5", two / "snapshot_0001.hdf5",
+                                       fields)
         steps = len(ct.read_diagnostics(one)) - 1
         ok &= check(same, f"{steps} steps: every field identical bit for bit, rows in the "
                           "same order")

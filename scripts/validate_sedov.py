@@ -24,7 +24,6 @@ box) in a uniform medium; E, rho0 and gamma come from the snapshot's
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -32,7 +31,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import sedov_exact as sx  # noqa: E402
-from validate_sod import binned_median, crossing, read_snapshot, to_json  # noqa: E402
+from validate_sod import binned_median, cli, crossing, read_snapshot  # noqa: E402
 
 DEFAULTS = {"eos.gamma": 5.0 / 3.0,
             "initial_conditions.blast_energy": 1.0,
@@ -148,21 +147,8 @@ def report(result: dict) -> str:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("snapshot")
-    ap.add_argument("--plot", metavar="OUT.png")
-    ap.add_argument("--json", action="store_true", help="print a JSON object as the last line")
-    args = ap.parse_args()
-    snap = load(args.snapshot)
-    result = analyse_snapshot(snap)
-    print(report(result))
-    if args.plot:
-        plot(snap, result, args.plot)
-        print(f"plot written to {args.plot}")
-    if args.json:
-        print(to_json({k: v for k, v in result.items() if k != "profile"}))
-    return 0
+    return cli(__doc__, load, analyse_snapshot, report, plot,
+               lambda r: {k: v for k, v in r.items() if k != "profile"})
 
 
 if __name__ == "__main__":

@@ -308,8 +308,10 @@ def to_json(result: dict) -> str:
     return json.dumps(clean(result))
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
+def cli(doc, load, analyse_snapshot, report, plot, for_json=lambda r: r) -> int:
+    """The command line both validators share: SNAPSHOT [--plot OUT.png]
+    [--json] (*for_json* picks what the JSON line holds)."""
+    ap = argparse.ArgumentParser(description=doc,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("snapshot")
     ap.add_argument("--plot", metavar="OUT.png")
@@ -322,8 +324,12 @@ def main() -> int:
         plot(snap, result, args.plot)
         print(f"plot written to {args.plot}")
     if args.json:
-        print(to_json(result))
+        print(to_json(for_json(result)))
     return 0
+
+
+def main() -> int:
+    return cli(__doc__, load, analyse_snapshot, report, plot)
 
 
 if __name__ == "__main__":

@@ -16,26 +16,12 @@ import pytest
 import consph_tools as ct
 import validate_sedov
 import validate_sod
-from snapshot_util import by_id
 
 ROOT = ct.POU_SCENE.parents[1]
 SOD = ROOT / "problems" / "sod.toml"
 SEDOV = ROOT / "problems" / "sedov.toml"
 #: 48 x 24 x 24 + 24 x 12 x 12 particles.
 SOD_SMALL = {"initial_conditions.n_particles": 31104}
-
-
-def conservation(out):
-    """Relative momentum and energy drift over a run, from diagnostics.csv;
-    momentum relative to its scale sum m |v| (from the last snapshot)."""
-    rows = ct.read_diagnostics(out)
-    e0, e1 = rows[0]["e_tot"], rows[-1]["e_tot"]
-    p = max(abs(rows[-1][k] - rows[0][k]) for k in ("px", "py", "pz"))
-    last = sorted(out.glob("snapshot_0*.hdf5"))[-1]
-    with h5py.File(last) as f:
-        g = f["PartType0"]
-        scale = float(np.sum(g["Masses"][...] * np.linalg.norm(g["Velocities"][...], axis=1)))
-    return p / scale, abs(e1 - e0) / abs(e0), rows
 
 
 @pytest.fixture(scope="module")
@@ -58,7 +44,8 @@ def test_sod_matches_the_exact_solution(sod_small):
 
 
 def test_sod_conserves_momentum_and_energy(sod_small):
-    p, e, rows = conservation(sod_small)
+    p, e = ct.conservation(sod_small)
+    rows = ct.read_diagnostics(sod_small)
     assert p <= 1e-12, p
     assert e <= 1e-3, e
     assert "wall_force" in rows[0] and "wall_gravity" not in rows[0]
@@ -73,7 +60,7 @@ def test_sedov_shock_radius_and_compression(tmp_path):
     # at 32^3 the kernel is 1.5x wider and the shock with it.
     assert abs(r["R_rel_error"]) <= 0.08, r
     assert r["peak_compression"] >= 1.8, r
-    p, e, _ = conservation(out)
+    p, e = ct.conservation(out)
     assert p <= 1e-12 and e <= 1e-3, (p, e)
 
 
@@ -88,13 +75,8 @@ def test_sod_two_ranks_match_one(tmp_path):
     assert len(ct.read_diagnostics(one)) > 20
     fields = ("Coordinates", "Velocities", "InternalEnergy", "Density", "SmoothingLength",
               "Pressure", "PartitionOfUnity")
-    read = {}
-    for name, out in (("one", one), ("two", two)):
-        with h5py.File(out / "snapshot_0001.hdf5") as f:
-            g = f["PartType0"]
-            read[name] = by_id(g["ParticleIDs"][...], *(g[k][...] for k in fields))
-    for k, a, b in zip(("ParticleIDs",) + fields, read["one"], read["two"]):
-        assert np.array_equal(a, b), k
+    assert ct.differing_fields(one / "snapshot_0001.hdf5", two / "snapshot_0001.hdf5",
+                               fields) == []
 
 
 def test_cold_blast_keeps_energy_positive(tmp_path):
@@ -230,13 +212,8 @@ end = 0.05
         h = f["PartType0/SmoothingLength"][...]
     assert h.max() / h.min() > 50, "H should vary by well over an order of magnitude"
     fields = ("Coordinates", "Velocities", "InternalEnergy", "Density", "SmoothingLength")
-    read = {}
-    for name, out in (("one", one), ("two", two)):
-        with h5py.File(out / "snapshot_0001.hdf5") as f:
-            g = f["PartType0"]
-            read[name] = by_id(g["ParticleIDs"][...], *(g[k][...] for k in fields))
-    for k, a, b in zip(("ParticleIDs",) + fields, read["one"], read["two"]):
-        assert np.array_equal(a, b), k
+    assert ct.differing_fields(one / "snapshot_0001.hdf5", two / "snapshot_0001.hdf5",
+                               fields) == []
 
 
 def test_viscosity_switch_rises_at_the_shock_only(tmp_path):

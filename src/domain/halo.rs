@@ -73,11 +73,6 @@ impl Halo {
         self.ghost_ranges.iter().map(|r| r.len()).sum()
     }
 
-    /// Copies of this rank's particles sent, to all ranks.
-    pub fn n_sent(&self) -> usize {
-        self.send.iter().map(|s| s.len()).sum()
-    }
-
     /// Widens the halo so that it holds every remote particle within
     /// `reach[a]` of each member a of `groups`, and returns the new store.
     /// `groups`, `reach` and `tree` (the neighbour tree of this rank's
