@@ -8,7 +8,9 @@ Used by scripts/pou_scaling.py and by the pytest files in python/tests:
   overrides, return the wall-clock seconds, raise :class:`ConsphError` (with
   the command and stderr) on a non-zero exit;
 - :func:`read_diagnostics` / :func:`step_row` -- read ``diagnostics.csv``;
-- :func:`fit_slope` -- slope of log(y) against log(x) over a range of x.
+- :func:`fit_slope` -- slope of log(y) against log(x) over a range of x;
+- :func:`synchronised_rows`, :func:`particle_updates`, :func:`energy_error`
+  -- the figures of individual time steps from ``diagnostics.csv``.
 """
 
 from __future__ import annotations
@@ -149,6 +151,27 @@ def fit_slope(x, y, x_min=None, x_max=None) -> float:
         raise ValueError(f"need >= 2 points in [{x_min}, {x_max}], got {keep.sum()}")
     slope, _ = np.polyfit(np.log(x[keep]), np.log(y[keep]), 1)
     return float(slope)
+
+
+def synchronised_rows(rows: list[dict]) -> list[dict]:
+    """The rows of steps where every particle ended its step (block ends
+    of individual time steps, every row of a global step): only there are
+    every particle's velocity, energy and potential of the same time."""
+    return [r for r in rows if "n_active" not in r or r["n_active"] == r["n_particles"]]
+
+
+def particle_updates(rows: list[dict]) -> float:
+    """Particle updates (density and force evaluations) of the steps after
+    the initial state: the sum of ``n_active``."""
+    return float(sum(r["n_active"] for r in rows[1:]))
+
+
+def energy_error(out) -> float:
+    """Largest |e_tot - e_tot(0)| / |e_tot(0)| over the synchronised rows
+    of the run in *out*."""
+    rows = synchronised_rows(read_diagnostics(out))
+    e0 = rows[0]["e_tot"]
+    return max(abs(r["e_tot"] - e0) for r in rows) / abs(e0)
 
 
 def conservation(out) -> tuple[float, float]:

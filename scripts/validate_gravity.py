@@ -183,7 +183,7 @@ def analyse_plummer(out, fractions=FRACTIONS) -> dict:
     return {"fractions": tuple(fractions), "times": np.array(times), "radii": radii,
             "change": change, "max_change": worst, "max_change_all": float(worst.max()),
             "n_particles": len(s["Masses"]), "t_dyn": PLUMMER_T_DYN,
-            "energy": energy_drift(ct.read_diagnostics(out)), "dir": str(out)}
+            "energy": energy_drift(ct.synchronised_rows(ct.read_diagnostics(out))), "dir": str(out)}
 
 
 def check_plummer(r: dict, radius_bound=PLUMMER_RADIUS_BOUND,
@@ -294,7 +294,7 @@ def analyse_polytrope(out, n_bins=20) -> dict:
     inner = prof["r"] <= 0.7 * POLYTROPE_RADIUS
     t_sc = polytrope_sound_crossing()
     core_exact = 0.9901836550104653 * POLYTROPE_RHO_C  # int rho^2 dV / int rho dV, r < 0.1
-    rows = ct.read_diagnostics(out)
+    rows = ct.synchronised_rows(ct.read_diagnostics(out))
     return {"times": np.array(times), "rho_c": rho_c, "core_counts": np.array(counts),
             "change": change, "max_change": float(np.abs(change).max()),
             "initial_vs_exact": float(rho_c[0] / core_exact - 1.0),
@@ -399,7 +399,9 @@ def analyse_evrard(out, t_profile=EVRARD_T_PROFILE, t_max=EVRARD_T_END) -> dict:
     """Energies against time, energy conservation to t_max, the time of the
     thermal-energy peak and the radial profiles at t_profile."""
     out = Path(out)
-    rows = ct.read_diagnostics(out)
+    # With individual time steps only the block ends hold every particle's
+    # energies of one time.
+    rows = ct.synchronised_rows(ct.read_diagnostics(out))
     t = np.array([r["time"] for r in rows])
     energies = {k: np.array([r[k] for r in rows]) for k in ("e_kin", "e_int", "e_pot", "e_tot")}
     prof = evrard_profile(ct.snapshot_at(out, t_profile))

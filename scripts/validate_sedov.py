@@ -16,6 +16,10 @@ box) in a uniform medium; E, rho0 and gamma come from the snapshot's
 - the exact shock radius R = xi (E t^2/rho0)^(1/5) and (R_measured - R)/R;
 - the peak compression max(binned rho)/rho0 and max(particle rho)/rho0
   (the strong-shock limit is (gamma+1)/(gamma-1) = 4 for gamma = 5/3);
+- the cold fraction: of the particles inside 0.8 R (where the exact solution
+  has shocked all gas), those whose pressure is still below 100 times the
+  ambient one -- gas that never felt the shock, as when individual time steps
+  run without a limiter (Saitoh & Makino 2009);
 - a warning when `initial_conditions.ambient_pressure` exceeds 1% of the
   post-shock pressure (the similarity solution assumes a cold medium).
 
@@ -83,6 +87,8 @@ def analyse_snapshot(snap: dict) -> dict:
     # with the strong-shock post-shock pressure 2/(gamma+1) rho0 (dR/dt)^2
     p_shock = 2.0 / (gamma + 1.0) * rho0 * (0.4 * r_exact / t) ** 2
     p_ambient = snap["params"]["initial_conditions.ambient_pressure"]
+    behind = r < 0.8 * r_exact
+    cold = behind & (snap["Pressure"] < 100.0 * p_ambient)
     return {
         "time": t,
         "gamma": gamma,
@@ -97,6 +103,7 @@ def analyse_snapshot(snap: dict) -> dict:
         "peak_radius": r_peak,
         "strong_shock_compression": (gamma + 1.0) / (gamma - 1.0),
         "ambient_to_shock_pressure": p_ambient / p_shock,
+        "cold_fraction": float(np.count_nonzero(cold)) / max(int(np.count_nonzero(behind)), 1),
         "profile": {"r": rc.tolist(), "density": yc.tolist()},
     }
 
@@ -139,6 +146,8 @@ def report(result: dict) -> str:
         f"peak of binned density at r = {result['peak_radius']:.5f}: compression "
         f"{result['peak_compression']:.4f} (particles: {result['peak_particle_compression']:.4f}; "
         f"strong-shock limit {result['strong_shock_compression']:.4g})",
+        f"cold fraction inside 0.8 R: {result['cold_fraction']:.4f} "
+        "(gas still below 100x the ambient pressure)",
     ]
     if result["ambient_to_shock_pressure"] > 0.01:
         lines.append(f"WARNING: ambient pressure is {result['ambient_to_shock_pressure']:.3g} "

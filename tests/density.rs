@@ -199,8 +199,14 @@ fn partition_of_unity_of_lattice_is_one_and_random_scatters() {
     let pos = lattice_positions(8000, [1.0; 3]).unwrap();
     let (mut p, _, groups) = solve::<WendlandC4, _>(&bnd, pos, b, 200.0, 1e-8);
     let tree = NeighbourTree::build(&groups, &b);
-    let (m, _) =
-        partition_of_unity::<WendlandC4, _, false, false>(&bnd, &mut p, &groups, &tree, &());
+    let (m, _) = partition_of_unity::<WendlandC4, _, false, false>(
+        &bnd,
+        &mut p,
+        &groups,
+        &vec![true; groups.last().map_or(0, |g| g.end)],
+        &tree,
+        &(),
+    );
     for mi in &m {
         assert!((mi.m0 - 1.0).abs() < 1e-10, "lattice M0 {}", mi.m0);
         assert!(mi.grad < 1e-10 && mi.m1 < 1e-10);
@@ -208,8 +214,14 @@ fn partition_of_unity_of_lattice_is_one_and_random_scatters() {
     let pos = random_positions(8000, [1.0; 3], 3);
     let (mut p, _, groups) = solve::<WendlandC4, _>(&bnd, pos, b, 200.0, 1e-8);
     let tree = NeighbourTree::build(&groups, &b);
-    let (m, _) =
-        partition_of_unity::<WendlandC4, _, false, false>(&bnd, &mut p, &groups, &tree, &());
+    let (m, _) = partition_of_unity::<WendlandC4, _, false, false>(
+        &bnd,
+        &mut p,
+        &groups,
+        &vec![true; groups.last().map_or(0, |g| g.end)],
+        &tree,
+        &(),
+    );
     let mean = m.iter().map(|x| x.m0).sum::<f64>() / m.len() as f64;
     let std = (m.iter().map(|x| (x.m0 - mean).powi(2)).sum::<f64>() / m.len() as f64).sqrt();
     assert!((mean - 1.0).abs() < 2e-2, "random mean M0 {mean}");
@@ -253,7 +265,14 @@ fn results_do_not_depend_on_group_size() {
         };
         p.h.iter_mut().for_each(|h| *h = 0.19);
         solve_density::<WendlandC4, _>(&bnd, &mut p, &groups, &tree, &params, &()).unwrap();
-        partition_of_unity::<WendlandC4, _, false, false>(&bnd, &mut p, &groups, &tree, &());
+        partition_of_unity::<WendlandC4, _, false, false>(
+            &bnd,
+            &mut p,
+            &groups,
+            &vec![true; groups.last().map_or(0, |g| g.end)],
+            &tree,
+            &(),
+        );
         p
     };
     let a = run(4);

@@ -145,7 +145,9 @@ fn one<K: Kernel, B: Boundary>(
         solve_density::<K, B>(bnd, parts, groups, tree, params, &()).map_err(|e| e.to_string())?;
     let solve_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let (_, pou_pairs) = partition_of_unity::<K, B, false, false>(bnd, parts, groups, tree, &());
+    let all = vec![true; parts.len()];
+    let (_, pou_pairs) =
+        partition_of_unity::<K, B, false, false>(bnd, parts, groups, &all, tree, &());
     let pou_s = t.elapsed().as_secs_f64();
     // The M0 pass makes one query per group: time the queries alone.
     let volume: Vec<f64> = parts

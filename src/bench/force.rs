@@ -75,7 +75,8 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
             p.alpha[i] = 1.0;
         }
         let t = Instant::now();
-        partition_of_unity::<WendlandC4, _, true, false>(&bnd, &mut p, &groups, &tree, &());
+        let all = vec![true; n];
+        partition_of_unity::<WendlandC4, _, true, false>(&bnd, &mut p, &groups, &all, &tree, &());
         let grad_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let scatter = ScatterTree::build(&groups, &p.h);
@@ -91,7 +92,7 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
         let search_s = t.elapsed().as_secs_f64();
         assert!(found > 0);
         let t = Instant::now();
-        let out = hydro_forces::<WendlandC4, _>(&bnd, &p, &groups, &scatter, &visc, 0.0, &());
+        let out = hydro_forces::<WendlandC4, _>(&bnd, &p, &groups, &all, &scatter, &visc, 0.0, &());
         let force_s = t.elapsed().as_secs_f64();
         let pairs: u64 = out.iter().map(|f| f.pairs as u64).sum();
         println!(

@@ -65,7 +65,7 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
             let t = Instant::now();
             let tree = Octree::build(&pos, &mass, &eps);
             let f = match grouped {
-                true => field_grouped::<WendlandC4>(&tree, &[&tree], opening, old, 1.0),
+                true => field_grouped::<WendlandC4>(&tree, &[&tree], opening, old, 1.0, None),
                 false => field::<WendlandC4>(&[&tree], &pos, &eps, Some(&index), opening, old, 1.0),
             };
             let tree_s = t.elapsed().as_secs_f64();

@@ -295,6 +295,41 @@ impl Halo {
     }
 }
 
+impl Halo {
+    /// The reverse of [`refresh`](Self::refresh) for a minimum: every
+    /// ghost's value in `field` (over the combined store) that is below
+    /// `skip` goes back to its owner, which keeps the least of its own and
+    /// all that came back. Used by the time-step limiter, where a rank
+    /// finds that another's particle must be woken.
+    pub fn min_to_owners(&self, comm: &Comm, field: &mut [f64], skip: f64) {
+        if comm.size() == 1 {
+            return;
+        }
+        // (position in the owner's send list, value) for each ghost run.
+        let out: Vec<Vec<u64>> = self
+            .ghost_ranges
+            .iter()
+            .map(|range| {
+                let mut w = Vec::new();
+                for (k, slot) in range.clone().enumerate() {
+                    if field[slot] < skip {
+                        w.push(k as u64);
+                        w.push(field[slot].to_bits());
+                    }
+                }
+                w
+            })
+            .collect();
+        let got = comm.all_to_all_u64(&out);
+        for (rank, words) in got.iter().enumerate() {
+            for pair in words.chunks_exact(2) {
+                let i = self.local.start + self.send[rank][pair[0] as usize];
+                field[i] = field[i].min(f64::from_bits(pair[1]));
+            }
+        }
+    }
+}
+
 /// One group's request: the covering sphere and the members' balls.
 struct Request {
     centre: Vec3,

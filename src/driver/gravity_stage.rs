@@ -31,10 +31,13 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
     }
 
     /// Gravitational accelerations and potentials of this rank's particles
-    /// (added to `acc` when the hydrodynamic forces are already there);
+    /// whose step ends now (added to `acc` when the hydrodynamic forces are
+    /// already there), from every particle at its drifted position;
     /// returns the interactions (accepted nodes and particle pairs).
     fn gravity_field(&mut self, grav: &GravityPlan) -> u64 {
         let own = self.halo.local.clone();
+        let active = self.active();
+        let active = &active[own.clone()];
         let p = &self.parts;
         let pos = &p.pos[own.clone()];
         let mass = &p.mass[own.clone()];
@@ -44,17 +47,20 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
         };
         let g = grav.g_const;
         let opening = grav.params.opening_criterion();
+        let targets = Some(active);
         let field: Field = match grav.params.solver {
-            SolverKind::Direct => direct_field::<K>(self.comm, pos, mass, &eps, g),
+            SolverKind::Direct => direct_field::<K>(self.comm, pos, mass, &eps, g, targets),
             SolverKind::Tree => {
                 let relative = matches!(opening, Opening::Relative { .. });
                 let mut a_old: Option<Vec<f64>> = (relative && self.gravity_done)
                     .then(|| p.grav_acc[own.clone()].iter().map(|a| norm(*a)).collect());
                 if relative && a_old.is_none() {
-                    let first = tree_field::<K>(self.comm, pos, mass, &eps, None, opening, g);
+                    let first =
+                        tree_field::<K>(self.comm, pos, mass, &eps, None, opening, g, targets);
                     a_old = Some(first.acc.iter().map(|a| norm(*a)).collect());
                 }
-                tree_field::<K>(self.comm, pos, mass, &eps, a_old.as_deref(), opening, g)
+                let a_old = a_old.as_deref();
+                tree_field::<K>(self.comm, pos, mass, &eps, a_old, opening, g, targets)
             }
         };
         self.gravity_done = true;
@@ -62,6 +68,9 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
         let p = &mut self.parts;
         let mut interactions = 0u64;
         for (k, i) in own.enumerate() {
+            if !active[k] {
+                continue;
+            }
             let a = field.acc[k];
             p.grav_acc[i] = a;
             p.potential[i] = field.potential[k];
@@ -75,11 +84,11 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
         interactions
     }
 
-    /// The step the accelerations allow, the global minimum of
-    /// C sqrt(L / |a|) with C the Courant factor and L the support radius
-    /// H of gas, or the softening length of a gravity-only scene (Springel
-    /// 2005, eq. 34, with C² standing for 2η).
-    pub(super) fn acceleration_dt(&self) -> f64 {
+    /// Bounds the next step of each active particle (`dt_target`) by the
+    /// accelerations: C sqrt(L / |a|) with C the Courant factor and L the
+    /// support radius H of gas, or the softening length of a gravity-only
+    /// scene (Springel 2005, eq. 34, with C² standing for 2η).
+    pub(super) fn acceleration_dt(&mut self) {
         let courant = self.plan.loaded.scene.time.courant;
         let fixed = self
             .plan
@@ -87,18 +96,21 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
             .as_ref()
             .and_then(|g| g.params.softening_length);
         let gas = self.plan.hydro.is_some();
+        let forces = self.plan.has_forces();
+        let tick = self.clock.tick;
         let p = &self.parts;
-        let mut dt = f64::INFINITY;
-        for i in self.halo.local.clone() {
+        for (k, i) in self.halo.local.clone().enumerate() {
+            if !forces || p.tick_end[i] != tick {
+                continue;
+            }
             let a = norm(p.acc[i]);
             let length = match (gas, fixed) {
                 (false, Some(e)) => e,
                 _ => p.h[i],
             };
             if a > 0.0 {
-                dt = dt.min(courant * (length / a).sqrt());
+                self.dt_target[k] = self.dt_target[k].min(courant * (length / a).sqrt());
             }
         }
-        self.comm.min_f64(dt)
     }
 }

@@ -1,18 +1,15 @@
 //! The stages of a step that only hydrodynamics has: the equation of
 //! state, the scatter side of the halo, the viscosity switch, the force
-//! loop, the kicks of the leapfrog and the time step, and the check for
-//! non-finite values.
-//!
-//! Kick–drift–kick (e.g. Springel 2005, §5): v_{n+½} = v_n + a_n dt/2,
-//! x_{n+1} = x_n + v_{n+½} dt; the forces at n+1 use the predicted
-//! v = v_{n+½} + a_n dt/2 and u = u_{n+½} + (du/dt)_n dt/2; then
-//! v_{n+1} = v_{n+½} + a_{n+1} dt/2, and likewise u.
+//! loop with its time-step criteria, the time-step limiter, and the check
+//! for non-finite values. Each works on the particles whose step ends now
+//! (see `time_steps.rs`); the others are read as neighbours, predicted.
 
 use super::{shifted, Simulation};
 use crate::eos::Eos;
-use crate::hydro::force::{hydro_forces, AlphaSwitch, ViscosityParams};
+use crate::hydro::force::{hydro_forces, ViscosityParams};
+use crate::integrate::limiter::neighbour_limits;
+use crate::integrate::Stepping;
 use crate::kernel::Kernel;
-use crate::math::wrap_into_box;
 use crate::neighbours::{Boundary, NeighbourTree, ScatterTree};
 use std::time::Instant;
 
@@ -21,7 +18,8 @@ const BALSARA_EPS: f64 = 1e-4;
 
 impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
     /// P and c of this rank's particles (and u = the compression energy for
-    /// a barotropic gas), then the ghosts' copies.
+    /// a barotropic gas): all of them, since the particles between their
+    /// kicks have predicted ρ and u.
     pub(super) fn equation_of_state(&mut self, eos: &Eos) {
         let own = self.halo.local.clone();
         let p = &mut self.parts;
@@ -41,9 +39,18 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
     pub(super) fn scatter_halo(&mut self) -> (NeighbourTree, ScatterTree) {
         let t = Instant::now();
         let store = std::mem::take(&mut self.parts);
-        self.parts =
-            self.halo
-                .widen_scatter(self.comm, &self.bnd, &self.sim_box, store, &self.groups);
+        // Only the groups with a particle at the end of its step.
+        let own = self.halo.local.clone();
+        let tick = self.clock.tick;
+        let active: Vec<_> = self
+            .groups
+            .iter()
+            .filter(|g| g.range().any(|i| store.tick_end[own.start + i] == tick))
+            .copied()
+            .collect();
+        self.parts = self
+            .halo
+            .widen_scatter(self.comm, &self.bnd, &self.sim_box, store, &active);
         let p = &mut self.parts;
         let [vx, vy, vz] = split_vec3(&p.vel);
         let (mut vx, mut vy, mut vz) = (vx, vy, vz);
@@ -79,8 +86,12 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
     /// ghosts' copies (and of ζ, with adaptive softening).
     pub(super) fn viscosity_switch(&mut self, visc: &ViscosityParams) {
         let own = self.halo.local.clone();
+        let tick = self.clock.tick;
         let p = &mut self.parts;
         for (k, i) in own.enumerate() {
+            if p.tick_end[i] != tick {
+                continue;
+            }
             p.balsara[i] = if visc.balsara {
                 let (d, c) = (p.div_v[i].abs(), self.curl[k]);
                 d / (d + c + BALSARA_EPS * p.sound_speed[i] / p.h[i])
@@ -96,14 +107,15 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
         }
     }
 
-    /// The force loop over this rank's particles; stores a and du/dt and
-    /// returns the pairs and the step the hydrodynamic criteria allow (the
-    /// global minimum): C H / v_sig, and C u / |du/dt| where u falls (an
-    /// ideal gas). The acceleration criterion comes after gravity
-    /// (`acceleration_dt`).
-    pub(super) fn forces(&mut self, scatter: &ScatterTree, visc: &ViscosityParams) -> (u64, f64) {
+    /// The force loop over this rank's active particles; stores a and
+    /// du/dt and each one's step from the hydrodynamic criteria in
+    /// `dt_target`: C H / v_sig, and C u / |du/dt| where u falls (an ideal
+    /// gas). Returns the pairs. The acceleration criterion comes after
+    /// gravity (`acceleration_dt`).
+    pub(super) fn forces(&mut self, scatter: &ScatterTree, visc: &ViscosityParams) -> u64 {
         let own = self.halo.local.clone();
         let groups: Vec<_> = self.groups.iter().map(|g| shifted(g, own.start)).collect();
+        let active = self.active();
         let bar = self.stage_bar("forces");
         // Adaptive softening's correction: −(G/2) Σ m_b [ζ_a/Ω_a ∇W(H_a) +
         // ζ_b/Ω_b ∇W(H_b)] (Price & Monaghan 2007, eq. 26), the shape of
@@ -116,6 +128,7 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
             &self.bnd,
             &self.parts,
             &groups,
+            &active,
             scatter,
             visc,
             zeta_factor,
@@ -128,7 +141,6 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
             .hydro
             .as_ref()
             .is_some_and(|h| h.eos.has_energy_equation());
-        let mut dt = f64::INFINITY;
         let mut pairs = 0u64;
         // Test hook (`CONSPH_FAULT=nan_force:RANK`): a NaN on step 2.
         let poison = self.step == 2 && crate::fault::injected("nan_force", self.comm.rank());
@@ -136,75 +148,68 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
         if poison && !own.is_empty() {
             p.acc[own.start][0] = f64::NAN;
         }
-        for (i, f) in own.clone().zip(&out) {
-            if poison && i == own.start {
+        for (k, (i, f)) in own.clone().zip(&out).enumerate() {
+            if !active[i] || (poison && i == own.start) {
                 continue;
             }
             p.acc[i] = f.acc;
             p.du_dt[i] = if energy { f.du_dt } else { 0.0 };
             p.work[i] += f.pairs as u64;
             pairs += f.pairs as u64;
-            dt = dt.min(courant * p.h[i] / f.v_sig);
+            let mut dt = courant * p.h[i] / f.v_sig;
             if energy && p.du_dt[i] < 0.0 {
                 dt = dt.min(courant * p.u[i] / -p.du_dt[i]);
             }
+            self.dt_target[k] = dt;
         }
-        (pairs, self.comm.min_f64(dt))
+        pairs
     }
 
-    /// The opening kick and the drift: v_{n+½}, u_{n+½}, x_{n+1}, then the
-    /// predicted v and u the forces at n+1 read.
-    pub(super) fn kick_and_drift(&mut self, dt: f64) {
-        let mut p = self.halo.locals(&self.parts);
-        let half = 0.5 * dt;
-        for i in 0..p.len() {
-            let (v, a) = (p.vel[i], p.acc[i]);
-            let vh = [0, 1, 2].map(|d| v[d] + a[d] * half);
-            p.vel_half[i] = vh;
-            p.u_half[i] = p.u[i] + p.du_dt[i] * half;
-            for d in 0..3 {
-                let mut x = p.pos[i][d] + vh[d] * dt;
-                if self.sim_box.periodic {
-                    x = wrap_into_box(x, self.sim_box.size[d]);
-                }
-                p.pos[i][d] = x;
-            }
-            p.vel[i] = [0, 1, 2].map(|d| vh[d] + a[d] * half);
-            p.u[i] = p.u_half[i] + p.du_dt[i] * half;
-        }
-        self.halo = crate::domain::Halo::none(self.comm.size(), p.len());
-        self.parts = p;
-        self.time += dt;
-    }
-
-    /// The closing kick with the new forces, and the α switch's update
-    /// (Morris & Monaghan 1997, eq. 9 with τ = H / (2 ℓ c)).
-    pub(super) fn closing_kick(&mut self, dt: f64) {
-        let half = 0.5 * dt;
-        let own = self.halo.local.clone();
-        let Some(hydro) = self.plan.hydro.as_ref() else {
-            let p = &mut self.parts;
-            for i in own {
-                let (vh, a) = (p.vel_half[i], p.acc[i]);
-                p.vel[i] = [0, 1, 2].map(|d| vh[d] + a[d] * half);
-            }
+    /// The time-step limiter (`time.limiter`, individual steps): every
+    /// particle's step bounded by `limiter_factor` times its neighbours'
+    /// ([`neighbour_limits`]), across ranks. An active particle's next
+    /// step is bounded; for the others `dt_target` holds the bound alone,
+    /// and `next_steps` wakes those whose step is longer.
+    pub(super) fn limit_steps(&mut self, scatter: &ScatterTree) {
+        let time = &self.plan.loaded.scene.time;
+        if !time.limiter || time.stepping == Stepping::Global {
             return;
-        };
-        let visc = &hydro.viscosity;
-        let energy = hydro.eos.has_energy_equation();
-        let p = &mut self.parts;
-        for i in own {
-            let (vh, a) = (p.vel_half[i], p.acc[i]);
-            p.vel[i] = [0, 1, 2].map(|d| vh[d] + a[d] * half);
-            if energy {
-                p.u[i] = p.u_half[i] + p.du_dt[i] * half;
+        }
+        let own = self.halo.local.clone();
+        let active = self.active();
+        let dt_tick = self.clock.dt_tick();
+        // Each particle's step: the new one of an active particle, the
+        // current one of the others (the whole block at the start).
+        let p = &self.parts;
+        let mut step = vec![0.0; p.len()];
+        for (k, i) in own.clone().enumerate() {
+            step[i] = match active[i] {
+                true => self.dt_target[k],
+                false => (p.tick_end[i] - p.tick_begin[i]) as f64 * dt_tick,
+            };
+        }
+        self.halo.refresh(self.comm, &mut [&mut step]);
+        let groups: Vec<_> = self.groups.iter().map(|g| shifted(g, own.start)).collect();
+        let mut limit = neighbour_limits(
+            &self.bnd,
+            &p.pos,
+            &p.h,
+            &groups,
+            &active,
+            &step,
+            scatter,
+            time.limiter_factor,
+        );
+        // A ghost's bound travels to its owner only where it binds.
+        for i in (0..own.start).chain(own.end..p.len()) {
+            if limit[i] >= step[i] {
+                limit[i] = f64::INFINITY;
             }
-            if visc.switch == AlphaSwitch::MorrisMonaghan {
-                let tau = p.h[i] / (2.0 * visc.decay * p.sound_speed[i]);
-                let source = (-p.div_v[i]).max(0.0) * (visc.alpha - p.alpha[i]);
-                let da = -(p.alpha[i] - visc.alpha_min) / tau + source;
-                p.alpha[i] = (p.alpha[i] + da * dt).clamp(visc.alpha_min, visc.alpha);
-            }
+        }
+        self.halo
+            .min_to_owners(self.comm, &mut limit, f64::INFINITY);
+        for (k, i) in own.enumerate() {
+            self.dt_target[k] = self.dt_target[k].min(limit[i]);
         }
     }
 

@@ -58,14 +58,16 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
     /// guess for the run that uses the glass.
     pub fn relax(mut self, steps: u64) -> Result<Particles, String> {
         let mut traffic = self.traffic();
-        let mut c = self.compute(&mut traffic)?;
+        self.compute(&mut traffic)?;
         for _ in 0..steps {
-            let dt = c.dt_wanted;
-            self.kick_and_drift(dt);
+            // One global step each, as long as the criteria allow.
+            let dt = self.smallest_target();
+            self.start_block(dt, false);
+            self.advance();
             self.step += 1;
             let mut traffic = self.traffic();
-            c = self.compute(&mut traffic)?;
-            self.closing_kick(dt);
+            self.compute(&mut traffic)?;
+            self.close_kicks();
             let own = self.halo.local.clone();
             for v in &mut self.parts.vel[own] {
                 *v = v.map(|x| x * KEEP);

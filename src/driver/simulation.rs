@@ -1,12 +1,17 @@
 //! `Simulation`: the stages of a step, each with its timer.
 //!
-//! A step reads: drift → domain (keys, rebalance when the last step's work
-//! was out of balance, migration, key order, groups) → halo and h solve
-//! (widened and repeated where H outgrew the halo) → ghost refresh of ρ →
-//! partition of unity → diagnostics → output. Each rank holds its own
-//! particles and, around them, ghosts in global key order (see
-//! [`Halo`]), so every per-particle value is the same, bit for bit, on any
-//! number of ranks and threads.
+//! A run is a sequence of blocks of steps (`time_steps.rs`): at each step
+//! the clock moves to the next end of some particle's step and every
+//! particle drifts there; then, for the particles whose step ends (the
+//! active ones): domain (keys, new key ranges after a block out of
+//! balance, migration, key order, groups) → halo and h solve (widened and
+//! repeated where H outgrew the halo) → ghost refresh → equation of state →
+//! scatter halo → partition of unity and velocity gradients → forces →
+//! gravity → next steps (criteria and limiter) → closing kicks →
+//! diagnostics → output at the block's end. Each rank holds its own
+//! particles and, around them, ghosts in global key order (see [`Halo`]),
+//! so every per-particle value is the same, bit for bit, on any number of
+//! ranks and threads.
 
 use super::output::{diagnostics_row, Work};
 use super::{global_bounding, InitialState, RunOptions};
@@ -18,14 +23,14 @@ use crate::domain::{
 use crate::hydro::density::{
     first_guess_distributed, solve_density_within, DensityParams, DensityReport, Within,
 };
-use crate::hydro::partition_of_unity::partition_of_unity;
+use crate::hydro::partition_of_unity::{partition_of_unity, Moments};
 use crate::io::snapshot::{snapshot_path, write_snapshot_ranks, SnapshotMeta};
 use crate::kernel::Kernel;
-use crate::math::wrap_into_box;
 use crate::neighbours::{Boundary, NeighbourTree, SimBox};
 use crate::particles::{check_coincident, Particles};
 use crate::scene::RunPlan;
 use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
 use std::io::IsTerminal;
 use std::marker::PhantomData;
 use std::time::Instant;
@@ -36,6 +41,10 @@ mod gravity_stage;
 mod hydro_stages;
 #[path = "relax.rs"]
 mod relax;
+#[path = "time_steps.rs"]
+mod time_steps;
+
+use time_steps::Clock;
 
 pub use relax::{relaxation_plan, star_relaxation_plan, RELAX_STEPS};
 
@@ -81,14 +90,28 @@ pub struct Simulation<'a, K: Kernel, B: Boundary> {
     split: KeySplit,
     /// Groups of this rank's particles (indices into `parts`).
     groups: Vec<Group>,
-    /// The most loaded rank's work over the mean, last step.
-    imbalance: f64,
     /// |∇×v| of this rank's particles (hydrodynamics), for the Balsara
     /// switch.
     curl: Vec<f64>,
     /// True once gravity has been computed (|a_old| exists for the
     /// relative opening criterion).
     gravity_done: bool,
+    /// Where the run is on the block's time line.
+    clock: Clock,
+    /// Per particle of this rank (store order of the last computation):
+    /// the step its criteria and the limiter allow, or for a particle
+    /// whose step goes on, the limiter's bound alone (infinite: none).
+    dt_target: Vec<f64>,
+    /// Particles the limiter woke in the last step (this rank).
+    woken: u64,
+    /// Particles whose step ended in the last computation (this rank).
+    n_active: u64,
+    /// This rank's work (kernel evaluations and gravity interactions)
+    /// since the block began.
+    block_work: u64,
+    /// New key ranges at the next decomposition: at the start, and when
+    /// the last block's work was out of balance.
+    rebalance: bool,
     /// Per-step timers, and their sum over the run.
     timers: Timers,
     total: Timers,
@@ -106,8 +129,6 @@ struct Computed {
     work: u64,
     /// Gravity interactions (accepted nodes and particle pairs).
     gravity: u64,
-    /// The step the force criteria allow (infinite without forces).
-    dt_wanted: f64,
 }
 
 /// The decomposition's figures of one step, on this rank.
@@ -146,9 +167,14 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             halo: Halo::none(comm.size(), n),
             split: KeySplit::whole(comm.size()),
             groups: Vec::new(),
-            imbalance: f64::INFINITY,
             curl: Vec::new(),
             gravity_done: false,
+            clock: Clock::at(0.0),
+            dt_target: Vec::new(),
+            woken: 0,
+            n_active: 0,
+            block_work: 0,
+            rebalance: true,
             total: timers.clone(),
             timers,
             time: 0.0,
@@ -163,11 +189,12 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         self.halo.locals(&self.parts)
     }
 
-    /// Runs the initial state and then every step to `time.end`.
+    /// Runs the initial state and then every step to `time.end`: blocks
+    /// of steps ([`time_steps`]), each ending where every particle is
+    /// synchronised, at an output time or before.
     pub fn run(mut self) -> Result<RunSummary, String> {
         let scene = &self.plan.loaded.scene;
         let (time, output) = (&scene.time, &scene.output);
-        let forces = self.plan.has_forces();
         // Created with the first output, so that a run refused in its
         // first step leaves nothing behind.
         let mut csv: Option<DiagnosticsCsv> = None;
@@ -179,46 +206,58 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         let bar = self.run_bar();
         loop {
             let stop = output.next_snapshot_after(self.time).min(time.end);
-            let dt = time.next_dt(self.time, c.dt_wanted, stop);
-            if dt <= 0.0 {
+            self.rebalance_after_block();
+            if !self.begin_block(stop) {
                 break;
             }
-            self.flush_timers();
-            let t_step = Instant::now();
-            let mut traffic = self.traffic();
-            let t = Instant::now();
-            if forces {
-                self.kick_and_drift(dt);
-            } else {
-                self.drift(dt);
-            }
-            self.timers.add("drift", t.elapsed().as_secs_f64());
-            self.step += 1;
-            c = self.compute(&mut traffic)?;
-            if forces {
+            loop {
+                self.flush_timers();
+                let t_step = Instant::now();
+                let mut traffic = self.traffic();
                 let t = Instant::now();
-                self.closing_kick(dt);
+                let dt = self.advance();
+                self.timers.add("drift", t.elapsed().as_secs_f64());
+                self.step += 1;
+                c = self.compute(&mut traffic)?;
+                let t = Instant::now();
+                self.close_kicks();
+                let end = self.clock.at_block_end();
+                if !end {
+                    self.next_steps();
+                }
                 self.timers.add("kick", t.elapsed().as_secs_f64());
                 let r = self.check_finite();
                 if self.comm.all_ok(r.clone()).is_err() {
                     return Err(self.emergency(r));
                 }
+                let at_output = end && self.time >= stop * (1.0 - 1e-12);
+                let index = at_output.then_some(snapshot);
+                summary = self.report(&mut csv, dt, &c, index, t_step, traffic)?;
+                snapshot += at_output as usize;
+                bar.set_position((1000.0 * self.time / time.end).round() as u64);
+                bar.set_message(format!(
+                    "step {} t = {:.4e} dt = {dt:.3e}",
+                    self.step, self.time
+                ));
+                if end {
+                    break;
+                }
             }
-            let at_output = self.time >= stop * (1.0 - 1e-12);
-            let index = at_output.then_some(snapshot);
-            summary = self.report(&mut csv, dt, &c, index, t_step, traffic)?;
-            snapshot += at_output as usize;
-            bar.set_position((1000.0 * self.time / time.end).round() as u64);
-            bar.set_message(format!(
-                "step {} t = {:.4e} dt = {dt:.3e}",
-                self.step, self.time
-            ));
         }
         bar.finish_and_clear();
         self.flush_timers();
         summary.steps = self.step;
         summary.timers = self.total;
         Ok(summary)
+    }
+
+    /// At the end of a block: new key ranges at the next decomposition
+    /// when the block's work was out of balance over the ranks.
+    fn rebalance_after_block(&mut self) {
+        let work = std::mem::take(&mut self.block_work);
+        let mean = self.comm.sum_u64(work) as f64 / self.comm.size() as f64;
+        let imbalance = self.comm.max_u64(work) as f64 / mean.max(1.0);
+        self.rebalance |= imbalance > self.plan.loaded.scene.domain.max_imbalance;
     }
 
     fn traffic(&self) -> Traffic {
@@ -236,24 +275,29 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         self.timers.reset();
     }
 
-    /// The state at the current positions: domain, halo and density, and
-    /// with hydrodynamics the equation of state, the scatter halo, the
-    /// velocity gradients and the forces; the partition of unity always.
+    /// The state at the current positions, for the particles whose step
+    /// ends now (the active ones; all of them at the start): domain, halo
+    /// and density, and with hydrodynamics the equation of state, the
+    /// scatter halo, the velocity gradients and the forces; gravity; the
+    /// partition of unity always; and each active particle's next step
+    /// (`dt_target`), with the limiter.
     fn compute(&mut self, traffic: &mut Traffic) -> Result<Computed, String> {
         let t = Instant::now();
         let r = self.domain(traffic);
         self.comm.all_ok(r)?;
         self.timers.add("domain", t.elapsed().as_secs_f64());
+        self.dt_target = vec![f64::INFINITY; self.halo.local.len()];
+        let tick = self.clock.tick;
+        self.n_active = self.parts.tick_end.iter().filter(|&&t| t == tick).count() as u64;
         if !self.plan.needs_density() {
             // Gravity alone, with fixed softening: nothing needs densities.
             let gravity = self.gravity();
-            let dt_wanted = self.acceleration_dt();
+            self.acceleration_dt();
             return Ok(Computed {
                 density: DensityReport::default(),
                 pou: PouStats::not_computed(),
                 work: 0,
                 gravity,
-                dt_wanted,
             });
         }
 
@@ -265,14 +309,14 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             .add("density", t.elapsed().as_secs_f64() - halo_time);
         let Some(hydro) = self.plan.hydro.as_ref() else {
             let t = Instant::now();
-            let (pou, pou_pairs) = self.partition_of_unity::<false, false>(&tree);
+            let pou_pairs = self.partition_of_unity::<false, false>(&tree);
+            let pou = self.pou_stats();
             self.timers.add("pou", t.elapsed().as_secs_f64());
             return Ok(Computed {
                 density,
                 pou,
                 work: density.pair_interactions + pou_pairs,
                 gravity: 0,
-                dt_wanted: f64::INFINITY,
             });
         };
         let t = Instant::now();
@@ -281,24 +325,27 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         drop(tree);
         let (tree, scatter) = self.scatter_halo();
         let t = Instant::now();
-        let (pou, pou_pairs) = match self.plan.adaptive_softening() {
+        let pou_pairs = match self.plan.adaptive_softening() {
             true => self.partition_of_unity::<true, true>(&tree),
             false => self.partition_of_unity::<true, false>(&tree),
         };
         drop(tree);
         self.viscosity_switch(&hydro.viscosity);
+        let pou = self.pou_stats();
         self.timers.add("pou", t.elapsed().as_secs_f64());
         let t = Instant::now();
-        let (force_pairs, dt_hydro) = self.forces(&scatter, &hydro.viscosity);
+        let force_pairs = self.forces(&scatter, &hydro.viscosity);
         self.timers.add("force", t.elapsed().as_secs_f64());
         let gravity = self.gravity();
-        let dt_wanted = dt_hydro.min(self.acceleration_dt());
+        self.acceleration_dt();
+        let t = Instant::now();
+        self.limit_steps(&scatter);
+        self.timers.add("kick", t.elapsed().as_secs_f64());
         Ok(Computed {
             density,
             pou,
             work: density.pair_interactions + pou_pairs + force_pairs,
             gravity,
-            dt_wanted,
         })
     }
 
@@ -321,11 +368,12 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         let gravity_interactions = self.comm.sum_u64(c.gravity);
         let all = pair_interactions + gravity_interactions;
         let mean_work = all as f64 / self.comm.size() as f64;
-        self.imbalance = self.comm.max_u64(c.work + c.gravity) as f64 / mean_work.max(1.0);
+        let imbalance = self.comm.max_u64(c.work + c.gravity) as f64 / mean_work.max(1.0);
+        self.block_work += c.work + c.gravity;
         let work = Work {
             pair_interactions,
             gravity_interactions,
-            imbalance: self.imbalance,
+            imbalance,
             ghosts: self.comm.sum_u64(self.halo.n_ghosts() as u64),
             halo_rounds: traffic.halo_rounds,
             migrated: self.comm.sum_u64(traffic.migrated),
@@ -341,8 +389,19 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         }
         let every = self.plan.loaded.scene.output.diagnostics_every;
         if self.step.is_multiple_of(every) {
+            // Time bins: with forces, the particles per bin and those
+            // whose step ended (all of them at the start).
+            let bins = self.plan.has_forces().then(|| self.bin_counts());
+            let woken = self.comm.sum_u64(self.woken);
             if self.comm.is_root() {
                 let mut row = diagnostics_row(self.step, self.time, dt, &cons, &c.pou, &work);
+                if let Some((counts, active)) = bins {
+                    row.push(("n_active".into(), active as f64));
+                    row.push(("n_woken".into(), woken as f64));
+                    for (k, n) in counts.iter().enumerate() {
+                        row.push((format!("bin_{k:02}"), *n as f64));
+                    }
+                }
                 for (stage, s) in self.timers.stages() {
                     row.push((format!("wall_{stage}"), *s));
                 }
@@ -369,6 +428,17 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         })
     }
 
+    /// This rank's particles, out of the store (without a copy when there
+    /// are no ghosts); the store is left empty.
+    fn take_locals(&mut self) -> Particles {
+        let p = match self.halo.n_ghosts() {
+            0 => std::mem::take(&mut self.parts),
+            _ => self.halo.locals(&self.parts),
+        };
+        self.parts = Particles::default();
+        p
+    }
+
     /// Creates the output folder (rank 0), agreed by every rank.
     fn make_out_dir(&self) -> Result<(), String> {
         let dir = &self.opts.out_dir;
@@ -384,17 +454,32 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
     /// was out of balance (and at the start, by count); migration; key
     /// order; coincidence check; groups.
     fn domain(&mut self, traffic: &mut Traffic) -> Result<(), String> {
-        let mut locals = self.halo.locals(&self.parts);
-        self.parts = Particles::default();
+        let mut locals = self.take_locals();
         if !self.sim_box.periodic {
             self.sim_box = global_bounding(self.comm, &locals);
         }
-        let (keys, order) = sort_order(&locals.pos, &locals.id, &self.sim_box);
-        locals.permute(&order);
-        if self.imbalance > self.plan.loaded.scene.domain.max_imbalance {
-            // Weight: the particle's kernel evaluations of the last step
-            // (none at the start, where the count decides).
-            let weights: Vec<u64> = locals.work.iter().map(|&w| 1 + w).collect();
+        let rebalance = std::mem::take(&mut self.rebalance);
+        // Migration needs each particle's key; the split needs them in
+        // order, and only then are the particles sorted twice.
+        let keys: Vec<u64> = match rebalance {
+            true => {
+                let (keys, order) = sort_order(&locals.pos, &locals.id, &self.sim_box);
+                locals.permute(&order);
+                keys
+            }
+            false => locals
+                .pos
+                .par_iter()
+                .map(|&x| curve_key(x, &self.sim_box))
+                .collect(),
+        };
+        if rebalance {
+            // Weight: the particle's kernel evaluations of its last step
+            // (none at the start, where the count decides), times its
+            // steps per block.
+            let weights: Vec<u64> = (0..locals.len())
+                .map(|i| (1 + locals.work[i]) << locals.time_bin[i])
+                .collect();
             self.split = balanced_split(self.comm, &keys, &weights);
         }
         let (mut locals, moved) = migrate(self.comm, locals, &keys, &self.split);
@@ -505,9 +590,13 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
                 }
             })
             .collect();
-        // Groups with members still to solve, and those members.
-        let mut pending: Vec<usize> = (0..self.groups.len()).collect();
-        let mut todo = vec![true; self.parts.len()];
+        // Groups with members still to solve, and those members: the
+        // particles whose step ends now.
+        let tick = self.clock.tick;
+        let mut todo: Vec<bool> = self.parts.tick_end.iter().map(|&t| t == tick).collect();
+        let mut pending: Vec<usize> = (0..self.groups.len())
+            .filter(|&k| self.groups[k].range().any(|i| todo[i]))
+            .collect();
         let mut report = DensityReport::default();
         let bar = self.stage_bar("density: h solve");
         let t = Instant::now();
@@ -615,39 +704,49 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             .collect()
     }
 
-    /// M0, G and M1 of this rank's particles; with `VEL` also ∇·v (in
-    /// `div_v`) and |∇×v| (kept for the viscosity switch).
+    /// M0, G and M1 of this rank's active particles (stored in the
+    /// particles); with `VEL` also ∇·v (in `div_v`) and |∇×v| (kept for
+    /// the viscosity switch). Returns the kernel evaluations.
     fn partition_of_unity<const VEL: bool, const ZETA: bool>(
         &mut self,
         tree: &NeighbourTree,
-    ) -> (PouStats, u64) {
+    ) -> u64 {
         let shift = self.halo.local.start;
         let groups: Vec<Group> = self.groups.iter().map(|g| shifted(g, shift)).collect();
+        let active = self.active();
         let bar = self.stage_bar("partition of unity");
-        let (moments, pairs) =
-            partition_of_unity::<K, B, VEL, ZETA>(&self.bnd, &mut self.parts, &groups, tree, &bar);
+        let (moments, pairs) = partition_of_unity::<K, B, VEL, ZETA>(
+            &self.bnd,
+            &mut self.parts,
+            &groups,
+            &active,
+            tree,
+            &bar,
+        );
         bar.finish_and_clear();
         if VEL {
             self.curl = moments.iter().map(|m| m.curl_sum).collect();
         }
-        (pou_stats(self.comm, &moments), pairs)
+        pairs
     }
 
-    /// Ballistic drift of this rank's particles, x ← x + v dt (wrapped into
-    /// a periodic box); the ghosts are dropped.
-    fn drift(&mut self, dt: f64) {
-        let mut p = self.halo.locals(&self.parts);
-        for (x, v) in p.pos.iter_mut().zip(&p.vel) {
-            for d in 0..3 {
-                x[d] += v[d] * dt;
-                if self.sim_box.periodic {
-                    x[d] = wrap_into_box(x[d], self.sim_box.size[d]);
-                }
-            }
-        }
-        self.halo = Halo::none(self.comm.size(), p.len());
-        self.parts = p;
-        self.time += dt;
+    /// The partition-of-unity statistics over every particle of every
+    /// rank, each with the moments of its last step.
+    fn pou_stats(&self) -> PouStats {
+        let p = &self.parts;
+        let moments: Vec<Moments> = self
+            .halo
+            .local
+            .clone()
+            .map(|i| Moments {
+                m0: p.m0[i],
+                grad: p.grad_m0[i],
+                m1: p.m1[i],
+                min_sep: p.min_sep[i],
+                ..Moments::default()
+            })
+            .collect();
+        pou_stats(self.comm, &moments)
     }
 
     /// Snapshot `index` from every rank's particles, rows in global key

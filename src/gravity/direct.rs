@@ -32,6 +32,33 @@ pub fn direct_sum_targets<K: Kernel>(
     targets: std::ops::Range<usize>,
     g_const: f64,
 ) -> (Vec<Vec3>, Vec<f64>) {
+    check_lengths(pos, mass, eps);
+    let soft = Softening::<K>::new();
+    targets
+        .into_par_iter()
+        .map(|a| field_at(&soft, pos, mass, eps, a, g_const))
+        .unzip()
+}
+
+/// [`direct_sum`] for the particles listed in `targets` (any order), in
+/// that order: each target's sum is the one [`direct_sum`] makes for it,
+/// to the bit.
+pub fn direct_sum_at<K: Kernel>(
+    pos: &[Vec3],
+    mass: &[f64],
+    eps: &[f64],
+    targets: &[usize],
+    g_const: f64,
+) -> (Vec<Vec3>, Vec<f64>) {
+    check_lengths(pos, mass, eps);
+    let soft = Softening::<K>::new();
+    targets
+        .par_iter()
+        .map(|&a| field_at(&soft, pos, mass, eps, a, g_const))
+        .unzip()
+}
+
+fn check_lengths(pos: &[Vec3], mass: &[f64], eps: &[f64]) {
     assert_eq!(
         pos.len(),
         mass.len(),
@@ -42,30 +69,35 @@ pub fn direct_sum_targets<K: Kernel>(
         eps.len(),
         "direct_sum: pos and eps lengths differ"
     );
-    let soft = Softening::<K>::new();
-    let (acc, pot): (Vec<Vec3>, Vec<f64>) = targets
-        .into_par_iter()
-        .map(|a| {
-            let (xa, ea) = (pos[a], eps[a]);
-            let mut acc = [0.0; 3];
-            let mut phi = 0.0;
-            for b in 0..pos.len() {
-                if b == a {
-                    continue;
-                }
-                let d = [xa[0] - pos[b][0], xa[1] - pos[b][1], xa[2] - pos[b][2]];
-                let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-                let (g, p) = soft.pair(r, ea, eps[b]);
-                let mg = mass[b] * g;
-                for k in 0..3 {
-                    acc[k] -= mg * d[k];
-                }
-                phi += mass[b] * p;
-            }
-            (acc.map(|x| g_const * x), g_const * phi)
-        })
-        .unzip();
-    (acc, pot)
+}
+
+/// The field at particle `a` from all the others, in index order.
+#[inline]
+fn field_at<K: Kernel>(
+    soft: &Softening<K>,
+    pos: &[Vec3],
+    mass: &[f64],
+    eps: &[f64],
+    a: usize,
+    g_const: f64,
+) -> (Vec3, f64) {
+    let (xa, ea) = (pos[a], eps[a]);
+    let mut acc = [0.0; 3];
+    let mut phi = 0.0;
+    for b in 0..pos.len() {
+        if b == a {
+            continue;
+        }
+        let d = [xa[0] - pos[b][0], xa[1] - pos[b][1], xa[2] - pos[b][2]];
+        let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let (g, p) = soft.pair(r, ea, eps[b]);
+        let mg = mass[b] * g;
+        for k in 0..3 {
+            acc[k] -= mg * d[k];
+        }
+        phi += mass[b] * p;
+    }
+    (acc.map(|x| g_const * x), g_const * phi)
 }
 
 /// The potential energy ½ Σ_a m_a φ_a of [`direct_sum`]'s potentials.

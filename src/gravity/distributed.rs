@@ -1,8 +1,16 @@
 //! Gravity across ranks: the tree with locally essential trees
 //! ([`super::essential`]), and direct summation over every rank's
 //! particles.
+//!
+//! Both take the targets as `active` flags (`None`: every particle). With
+//! individual (block) time steps only the particles on the current
+//! sub-step need new forces, and the usual practice is to compute forces
+//! for those alone while every particle, drifted to the current time,
+//! stays a source (Springel 2005, MNRAS 364, 1105, §5, GADGET-2: the tree
+//! of all particles is walked for the active ones only). The result still
+//! has an entry per particle; those of inactive particles are zero.
 
-use super::direct::direct_sum_targets;
+use super::direct::direct_sum_at;
 use super::essential::{export, import, target_boxes, TargetBox};
 use super::group_walk::field_grouped;
 use super::octree::Octree;
@@ -15,6 +23,18 @@ use crate::math::Vec3;
 /// walked in full, then the essential trees of the other ranks in rank
 /// order, one walk per group of targets ([`field_grouped`]). `a_old` is
 /// |a| of the last step (relative criterion).
+///
+/// `active[i]` (`None`: every particle) says whether particle i is a
+/// target (block time steps: on the current sub-step). The local tree and
+/// the trees exported to other ranks hold every particle; the walk groups
+/// and the target boxes sent to other ranks are cut over the active
+/// particles only (their counts, bounding boxes, softenings and |a_old|),
+/// so past the tree build the cost follows the number of active targets,
+/// and a rank without active particles sends no boxes (it still takes
+/// part in every collective). Entries of inactive particles are zero
+/// acceleration, potential and interactions. With `None` every particle
+/// is a target, as if every flag were set, to the bit.
+#[allow(clippy::too_many_arguments)]
 pub fn tree_field<K: Kernel>(
     comm: &Comm,
     pos: &[Vec3],
@@ -23,17 +43,26 @@ pub fn tree_field<K: Kernel>(
     a_old: Option<&[f64]>,
     opening: Opening,
     g_const: f64,
+    active: Option<&[bool]>,
 ) -> Field {
+    if let Some(a) = active {
+        assert_eq!(
+            a.len(),
+            pos.len(),
+            "tree_field: one active flag per particle"
+        );
+    }
     let local = Octree::build(pos, mass, eps);
     let mut trees = vec![local];
     if comm.size() > 1 {
-        let mine = TargetBox::to_words(&target_boxes(&trees[0], a_old));
+        let mine = TargetBox::to_words(&target_boxes(&trees[0], a_old, active));
         let boxes = comm.all_gather_u64(&mine);
         let me = comm.rank();
+        // A rank without targets sent no boxes and is sent nothing.
         let sends: Vec<Vec<u64>> = boxes
             .iter()
             .enumerate()
-            .map(|(r, w)| match r == me {
+            .map(|(r, w)| match r == me || w.is_empty() {
                 true => Vec::new(),
                 false => export(&trees[0], &TargetBox::from_words(w), opening, g_const),
             })
@@ -46,19 +75,33 @@ pub fn tree_field<K: Kernel>(
         }
     }
     let refs: Vec<&Octree> = trees.iter().collect();
-    field_grouped::<K>(&trees[0], &refs, opening, a_old, g_const)
+    field_grouped::<K>(&trees[0], &refs, opening, a_old, g_const, active)
 }
 
 /// Direct summation at this rank's particles over every rank's, in global
 /// order (rank by rank, which is the one-rank order), so the result is the
 /// same bit for bit on any number of ranks.
+///
+/// `active[i]` (`None`: every particle) says whether particle i is a
+/// target; the sources are always every particle of every rank. An active
+/// particle's entry is the one the call without flags gives it, to the
+/// bit; an inactive one's is zero (acceleration, potential and
+/// interactions).
 pub fn direct_field<K: Kernel>(
     comm: &Comm,
     pos: &[Vec3],
     mass: &[f64],
     eps: &[f64],
     g_const: f64,
+    active: Option<&[bool]>,
 ) -> Field {
+    if let Some(a) = active {
+        assert_eq!(
+            a.len(),
+            pos.len(),
+            "direct_field: one active flag per particle"
+        );
+    }
     let mut mine = Vec::with_capacity(5 * pos.len());
     for i in 0..pos.len() {
         mine.extend(pos[i].iter().map(|x| x.to_bits()));
@@ -74,11 +117,21 @@ pub fn direct_field<K: Kernel>(
         m.push(f(c[3]));
         e.push(f(c[4]));
     }
-    let (acc, potential) = direct_sum_targets::<K>(&p, &m, &e, offset..offset + pos.len(), g_const);
+    let targets: Vec<usize> = (0..pos.len())
+        .filter(|&i| active.is_none_or(|a| a[i]))
+        .collect();
+    let global: Vec<usize> = targets.iter().map(|&i| offset + i).collect();
+    let (acc, potential) = direct_sum_at::<K>(&p, &m, &e, &global, g_const);
     let per = (p.len().saturating_sub(1)) as u32;
-    Field {
-        acc,
-        potential,
-        interactions: vec![per; pos.len()],
+    let mut field = Field {
+        acc: vec![[0.0; 3]; pos.len()],
+        potential: vec![0.0; pos.len()],
+        interactions: vec![0; pos.len()],
+    };
+    for (k, &i) in targets.iter().enumerate() {
+        field.acc[i] = acc[k];
+        field.potential[i] = potential[k];
+        field.interactions[i] = per;
     }
+    field
 }

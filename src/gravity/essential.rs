@@ -4,8 +4,12 @@
 //!
 //! Each rank describes its targets by a few hundred boxes, the particle
 //! bounding boxes of a cut through its own tree (nodes of at most
-//! 1/[`BOXES_PER_RANK`] of its particles), each with the largest softening
-//! and, for the relative criterion, the smallest |a_old| of its particles.
+//! 1/[`BOXES_PER_RANK`] of its targets), each with the largest softening
+//! and, for the relative criterion, the smallest |a_old| of its targets.
+//! The targets are the rank's active particles (with individual time
+//! steps only those on the current sub-step; otherwise all of them): the
+//! cut counts, and the boxes cover, active particles only, while the tree
+//! and what it exports hold every particle.
 //! The exporter walks its tree against those boxes: a node that every box
 //! still looking at it would accept is sent as its moments alone (a leaf
 //! without particles); a node some box must open is sent with its
@@ -26,6 +30,7 @@ use super::group_walk::GROUP_SIZE;
 use super::octree::{Node, Octree, NO_CHILD};
 use super::walk::{Opening, BOX_ENLARGEMENT, FALLBACK_THETA};
 use crate::math::Vec3;
+use std::ops::Range;
 
 /// A rank's targets are described by about this many boxes.
 pub const BOXES_PER_RANK: usize = 256;
@@ -127,41 +132,87 @@ impl TargetBox {
 
 /// The boxes of this rank's targets: the particle bounding boxes of the
 /// nodes where a walk down `tree` first meets at most 1/[`BOXES_PER_RANK`]
-/// of the particles, and at least a walk group's worth ([`GROUP_SIZE`]),
-/// or a leaf. Every walk group then lies inside one box, and accepts
-/// whatever its box accepts. `a_old` is indexed like the arrays the tree
-/// was built from.
-pub fn target_boxes(tree: &Octree, a_old: Option<&[f64]>) -> Vec<TargetBox> {
-    let small = (tree.len() / BOXES_PER_RANK).max(GROUP_SIZE) as u32;
-    cut_boxes(tree, a_old, small)
+/// of the active particles, and at least a walk group's worth
+/// ([`GROUP_SIZE`]), or a leaf. Every walk group then lies inside one box,
+/// and accepts whatever its box accepts. `a_old` and `active` are indexed
+/// like the arrays the tree was built from; `active` (`None`: every
+/// particle) marks the targets, and a box covers its node's active
+/// particles only, so a rank without active particles has no boxes.
+pub fn target_boxes(
+    tree: &Octree,
+    a_old: Option<&[f64]>,
+    active: Option<&[bool]>,
+) -> Vec<TargetBox> {
+    let targets = active.map_or(tree.len(), |a| a.iter().filter(|&&x| x).count());
+    let small = (targets / BOXES_PER_RANK).max(GROUP_SIZE) as u32;
+    cut_boxes(tree, a_old, active, small)
+        .groups
         .into_iter()
         .map(|(b, _)| b)
         .collect()
 }
 
-/// The particle bounding boxes (with the nodes) of the nodes where a walk
-/// down `tree` first meets at most `small` particles, or a leaf.
+/// A cut through a tree over its active particles ([`cut_boxes`]).
+pub(super) struct Cut {
+    /// Each cut node's box with the range of [`Cut::members`] it holds.
+    pub groups: Vec<(TargetBox, Range<usize>)>,
+    /// The tree-order indices of the active particles, in tree order.
+    pub members: Vec<u32>,
+}
+
+/// The bounding boxes of the active particles (`None`: every particle) of
+/// the nodes where a walk down `tree` first meets at most `small` active
+/// particles, or a leaf; nodes without active particles are dropped. A
+/// node's active count is O(1) from a prefix sum of the flags in tree
+/// order, and a box is made from its active members alone, so past the
+/// O(N) prefix sum the cut costs in proportion to the active particles.
+/// `a_old` and `active` are indexed like the arrays the tree was built
+/// from.
 pub(super) fn cut_boxes(
     tree: &Octree,
     a_old: Option<&[f64]>,
+    active: Option<&[bool]>,
     small: u32,
-) -> Vec<(TargetBox, usize)> {
-    let nodes = tree.nodes();
-    if nodes.is_empty() {
-        return Vec::new();
-    }
+) -> Cut {
     let (pos, eps, index) = (tree.positions(), tree.softenings(), tree.original_indices());
-    let mut out = Vec::new();
-    let mut stack = vec![0usize];
+    if let Some(a) = active {
+        assert_eq!(
+            a.len(),
+            tree.len(),
+            "cut_boxes: one active flag per particle"
+        );
+    }
+    // before[j]: active particles before tree-order position j, so node
+    // n holds members[before[n.start]..before[n.end]].
+    let mut before = Vec::with_capacity(tree.len() + 1);
+    let mut members = Vec::with_capacity(active.map_or(tree.len(), |_| 0));
+    before.push(0u32);
+    for (j, &i) in index.iter().enumerate() {
+        if active.is_none_or(|a| a[i]) {
+            members.push(j as u32);
+        }
+        before.push(members.len() as u32);
+    }
+    let nodes = tree.nodes();
+    let mut groups = Vec::new();
+    let mut stack = match nodes.is_empty() {
+        true => Vec::new(),
+        false => vec![0usize],
+    };
     while let Some(id) = stack.pop() {
         let node = &nodes[id];
-        if node.end - node.start > small && !node.is_leaf() {
+        let range = before[node.start as usize] as usize..before[node.end as usize] as usize;
+        if range.is_empty() {
+            continue;
+        }
+        if range.len() > small as usize && !node.is_leaf() {
             stack.extend(node.children());
             continue;
         }
         let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
         let (mut eps_max, mut a_min) = (0.0f64, f64::INFINITY);
-        for j in node.start as usize..node.end as usize {
+        for &j in &members[range.clone()] {
+            let j = j as usize;
             for k in 0..3 {
                 lo[k] = lo[k].min(pos[j][k]);
                 hi[k] = hi[k].max(pos[j][k]);
@@ -177,9 +228,9 @@ pub(super) fn cut_boxes(
             eps_max,
             a_min: a_old.map(|_| a_min),
         };
-        out.push((b, id));
+        groups.push((b, range));
     }
-    out
+    Cut { groups, members }
 }
 
 /// The part of `tree` that the targets in `boxes` need, as words for

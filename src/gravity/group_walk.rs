@@ -1,6 +1,8 @@
 //! The group walk the run uses (Barnes 1990, ApJ 362, 581): the tree is
 //! walked once per group of at most [`GROUP_SIZE`] targets, the nodes where
-//! a walk down the targets' own tree first meets that many particles. The
+//! a walk down the targets' own tree first meets that many active
+//! particles (the targets: all particles, or with individual time steps
+//! those on the current sub-step; see [`field_grouped`]). The
 //! three opening tests of [`super::walk`] are applied to the group's
 //! particle bounding box, made conservative as for the essential trees
 //! (`TargetBox::may_open`), so a group opens at least what each member
@@ -22,7 +24,7 @@ use rayon::prelude::*;
 pub const LANES: usize = 4;
 
 /// Targets per walk group of [`field_grouped`]: the nodes where a walk
-/// down the target tree first meets at most this many particles.
+/// down the target tree first meets at most this many active particles.
 pub const GROUP_SIZE: usize = 32;
 
 /// What one group's walk found: the accepted nodes' moments and the
@@ -246,14 +248,28 @@ impl Lists {
 /// accurate as [`field`] at the same setting and costs fewer tree
 /// traversals. `a_old` is indexed like the arrays `local` was built from,
 /// and so is the result.
+///
+/// `active` (`None`: every particle) marks the targets, indexed like
+/// `a_old`: the groups are cut from `local` counting active particles
+/// only, each group's box, largest softening and smallest |a_old| are its
+/// active members', and only they are summed; every particle of `trees`
+/// stays a source. An inactive particle's entry is zero (acceleration,
+/// potential and interactions), and costs nothing beyond the O(N) prefix
+/// sum of the flags. This is the usual block-time-step practice (Springel
+/// 2005, MNRAS 364, 1105, §5: forces for the active particles only, from
+/// the tree of all particles at their drifted positions).
+///
+/// [`field`]: super::walk::field
 pub fn field_grouped<K: Kernel>(
     local: &Octree,
     trees: &[&Octree],
     opening: Opening,
     a_old: Option<&[f64]>,
     g_const: f64,
+    active: Option<&[bool]>,
 ) -> Field {
-    let groups = cut_boxes(local, a_old, GROUP_SIZE as u32);
+    let cut = cut_boxes(local, a_old, active, GROUP_SIZE as u32);
+    let (groups, members) = (&cut.groups, &cut.members);
     let soft = Softening::<K>::new();
     let (pos, eps, index) = (
         local.positions(),
@@ -262,14 +278,13 @@ pub fn field_grouped<K: Kernel>(
     );
     let per_group: Vec<Vec<(usize, Vec3, f64, u32)>> = groups
         .par_iter()
-        .map_init(<(Lists, Vec<u32>)>::default, |lists, (group, id)| {
+        .map_init(<(Lists, Vec<u32>)>::default, |lists, (group, range)| {
             lists.0.clear();
             for tree in trees {
                 lists.0.collect(tree, group, opening, g_const);
             }
-            let node = &local.nodes()[*id];
             let listed = (lists.0.mass.len() + lists.0.m.len()) as u32;
-            let members = node.start as usize..node.end as usize;
+            let members = &members[range.clone()];
             let mut out = Vec::with_capacity(members.len());
             let (lists, near_list) = (&lists.0, &mut lists.1);
             crate::simd::best(
@@ -277,7 +292,8 @@ pub fn field_grouped<K: Kernel>(
                 || {
                     // A plain loop, so that the sums inline into the AVX2
                     // instance.
-                    for j in members {
+                    for &j in members {
+                        let j = j as usize;
                         let (a, p) = lists.sum(soft, pos[j], eps[j], index[j], near_list);
                         let a = [g_const * a[0], g_const * a[1], g_const * a[2]];
                         out.push((index[j], a, g_const * p, listed.saturating_sub(1)));

@@ -141,18 +141,29 @@ fn group_moments<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool>(
     p: &Particles,
     volume: &[f64],
     g: &Group,
+    active: &[bool],
     tree: &NeighbourTree,
     cand: &mut Candidates,
     scratch: &mut PairScratch,
     soft: Softening<K>,
 ) -> Vec<Moments> {
-    let h_max = p.h[g.range()].iter().copied().fold(0.0, f64::max);
+    if !g.range().any(|i| active[i]) {
+        return vec![Moments::default(); g.range().len()];
+    }
+    let h_max = g
+        .range()
+        .filter(|&i| active[i])
+        .map(|i| p.h[i])
+        .fold(0.0, f64::max);
     cand.gather(tree, g.centre, g.extent + h_max, &p.pos, volume);
     if VEL {
         cand.fill_velocities(&p.vel, &p.mass);
     }
     g.range()
         .map(|i| {
+            if !active[i] {
+                return Moments::default();
+            }
             let (x, v, h) = (p.pos[i], p.vel[i], p.h[i]);
             if bnd.contains_ball(x, h) {
                 moments::<K, Open, VEL, ZETA>(&Open, x, v, h, cand, scratch, soft)
@@ -163,8 +174,11 @@ fn group_moments<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool>(
         .collect()
 }
 
-/// The moments of the members of `groups` (in group order), with M0 also
-/// stored in `parts.m0` and the kernel evaluations added to `parts.work`;
+/// The moments of the members of `groups` (in group order) that are
+/// `active` (indexed like the store; with individual time steps only the
+/// particles at the end of their step; the others get zero moments and
+/// keep their stored ones), with M0, M1, G and the nearest separation also
+/// stored in `parts` and the kernel evaluations added to `parts.work`;
 /// needs final H and ρ of all particles. With `VEL`, also ∇·v (stored in
 /// `parts.div_v`) and |∇×v| (returned in the moments' `curl_sum`, converted);
 /// needs Ω and the velocities then. With `ZETA` (and `VEL`), ζ of adaptive
@@ -174,6 +188,7 @@ pub fn partition_of_unity<K: Kernel, B: Boundary, const VEL: bool, const ZETA: b
     bnd: &B,
     parts: &mut Particles,
     groups: &[Group],
+    active: &[bool],
     tree: &NeighbourTree,
     progress: &impl Progress,
 ) -> (Vec<Moments>, u64) {
@@ -191,7 +206,7 @@ pub fn partition_of_unity<K: Kernel, B: Boundary, const VEL: bool, const ZETA: b
                     #[inline(always)]
                     || {
                         group_moments::<K, B, VEL, ZETA>(
-                            bnd, p, &volume, g, tree, cand, scratch, soft,
+                            bnd, p, &volume, g, active, tree, cand, scratch, soft,
                         )
                     },
                 );
@@ -203,9 +218,15 @@ pub fn partition_of_unity<K: Kernel, B: Boundary, const VEL: bool, const ZETA: b
     let mut per_group = per_group;
     for (g, m) in groups.iter().zip(per_group.iter_mut()) {
         for (i, mi) in g.range().zip(m.iter_mut()) {
+            if !active[i] {
+                continue;
+            }
             parts.m0[i] = mi.m0;
+            parts.m1[i] = mi.m1;
+            parts.grad_m0[i] = mi.grad;
             parts.work[i] += mi.count as u64;
             mi.min_sep /= (parts.mass[i] / parts.rho[i]).cbrt();
+            parts.min_sep[i] = mi.min_sep;
             if VEL {
                 let h = parts.h[i];
                 let scale = K::SIGMA / (h.powi(5) * parts.omega[i] * parts.rho[i]);

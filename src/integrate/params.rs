@@ -21,6 +21,39 @@ pub struct TimeParams {
     /// u_a / |du_a/dt| (default 0.15).
     #[serde(default = "default_courant")]
     pub courant: f64,
+    /// `individual` (the default): each particle in a power-of-two bin of
+    /// the block step, from its own criteria; `global`: every particle
+    /// takes the smallest step, for checks.
+    #[serde(default)]
+    pub stepping: Stepping,
+    /// The time-step limiter of individual steps (default on): a
+    /// particle's step is at most `limiter_factor` times its neighbours',
+    /// and a particle whose neighbour needs a much shorter step is woken at
+    /// once (Saitoh & Makino 2009; Durier & Dalla Vecchia 2012).
+    #[serde(default = "default_limiter")]
+    pub limiter: bool,
+    /// The limiter's factor (default 4, two bins).
+    #[serde(default = "default_limiter_factor")]
+    pub limiter_factor: f64,
+}
+
+/// How steps are shared.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stepping {
+    /// Power-of-two bins of the block step, one per particle.
+    #[default]
+    Individual,
+    /// One step, the smallest any particle needs.
+    Global,
+}
+
+fn default_limiter() -> bool {
+    true
+}
+
+fn default_limiter_factor() -> f64 {
+    4.0
 }
 
 fn default_courant() -> f64 {
@@ -33,6 +66,9 @@ impl Default for TimeParams {
             end: 0.0,
             max_dt: None,
             courant: default_courant(),
+            stepping: Stepping::default(),
+            limiter: default_limiter(),
+            limiter_factor: default_limiter_factor(),
         }
     }
 }
@@ -44,6 +80,13 @@ impl TimeParams {
             return Err(format!(
                 "time.courant = {}: must lie in (0, 1] (0.15 is the default)",
                 self.courant
+            ));
+        }
+        if !(self.limiter_factor.is_finite() && self.limiter_factor >= 2.0) {
+            return Err(format!(
+                "time.limiter_factor = {}: must be at least 2 (a step at most this many \
+                 times a neighbour's; 4 is the default)",
+                self.limiter_factor
             ));
         }
         if !(self.end.is_finite() && self.end >= 0.0) {

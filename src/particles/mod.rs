@@ -65,6 +65,19 @@ pub struct Particles {
     /// ζ = (∂H/∂ρ) Σ_b m_b ∂φ_ab/∂H of adaptive softening (Price &
     /// Monaghan 2007, eq. 27 written for the support radius H).
     pub zeta: Vec<f64>,
+    /// First moment M1 = |Σ_b (m_b/ρ_b)(x_b − x_a) W_ab| / H_a of the last
+    /// partition-of-unity pass.
+    pub m1: Vec<f64>,
+    /// Gradient moment G = H_a |Σ_b (m_b/ρ_b) ∇_a W_ab| of the last pass.
+    pub grad_m0: Vec<f64>,
+    /// Distance to the nearest neighbour in units of (m/ρ)^{1/3}, last pass.
+    pub min_sep: Vec<f64>,
+    /// Time bin k: the step is the block's 2^-k (0 with a global step).
+    pub time_bin: Vec<u8>,
+    /// Tick of the block's time line where the particle's step began.
+    pub tick_begin: Vec<u64>,
+    /// Tick where it ends: the particle is active when the run reaches it.
+    pub tick_end: Vec<u64>,
 }
 
 impl Particles {
@@ -107,6 +120,12 @@ impl Particles {
             grav_acc: vec![[0.0; 3]; n],
             potential: vec![0.0; n],
             zeta: vec![0.0; n],
+            m1: vec![0.0; n],
+            grad_m0: vec![0.0; n],
+            min_sep: vec![0.0; n],
+            time_bin: vec![0; n],
+            tick_begin: vec![0; n],
+            tick_end: vec![0; n],
         }
     }
 

@@ -9,7 +9,7 @@
 use super::Particles;
 
 /// Words per migrating particle.
-pub const RECORD_WORDS: usize = 33;
+pub const RECORD_WORDS: usize = 39;
 
 /// Words per ghost.
 pub const GHOST_WORDS: usize = 6;
@@ -44,6 +44,12 @@ impl Particles {
             grav_acc: take(&self.grav_acc, idx),
             potential: take(&self.potential, idx),
             zeta: take(&self.zeta, idx),
+            m1: take(&self.m1, idx),
+            grad_m0: take(&self.grad_m0, idx),
+            min_sep: take(&self.min_sep, idx),
+            time_bin: take(&self.time_bin, idx),
+            tick_begin: take(&self.tick_begin, idx),
+            tick_end: take(&self.tick_end, idx),
         }
     }
 
@@ -72,6 +78,12 @@ impl Particles {
         self.grav_acc.extend_from_slice(&o.grav_acc);
         self.potential.extend_from_slice(&o.potential);
         self.zeta.extend_from_slice(&o.zeta);
+        self.m1.extend_from_slice(&o.m1);
+        self.grad_m0.extend_from_slice(&o.grad_m0);
+        self.min_sep.extend_from_slice(&o.min_sep);
+        self.time_bin.extend_from_slice(&o.time_bin);
+        self.tick_begin.extend_from_slice(&o.tick_begin);
+        self.tick_end.extend_from_slice(&o.tick_end);
     }
 
     /// Appends particle `i` as a full record.
@@ -114,6 +126,14 @@ impl Particles {
         ]);
         let [gx, gy, gz] = self.grav_acc[i];
         out.extend_from_slice(&[b(gx), b(gy), b(gz), b(self.potential[i]), b(self.zeta[i])]);
+        out.extend_from_slice(&[
+            b(self.m1[i]),
+            b(self.grad_m0[i]),
+            b(self.min_sep[i]),
+            self.time_bin[i] as u64,
+            self.tick_begin[i],
+            self.tick_end[i],
+        ]);
     }
 
     /// Appends the particles of full records.
@@ -143,6 +163,12 @@ impl Particles {
             self.grav_acc.push([f(r[28]), f(r[29]), f(r[30])]);
             self.potential.push(f(r[31]));
             self.zeta.push(f(r[32]));
+            self.m1.push(f(r[33]));
+            self.grad_m0.push(f(r[34]));
+            self.min_sep.push(f(r[35]));
+            self.time_bin.push(r[36] as u8);
+            self.tick_begin.push(r[37]);
+            self.tick_end.push(r[38]);
         }
     }
 
@@ -187,6 +213,12 @@ impl Particles {
             self.grav_acc.push([0.0; 3]);
             self.potential.push(0.0);
             self.zeta.push(0.0);
+            self.m1.push(0.0);
+            self.grad_m0.push(0.0);
+            self.min_sep.push(0.0);
+            self.time_bin.push(0);
+            self.tick_begin.push(0);
+            self.tick_end.push(0);
         }
     }
 }
@@ -222,6 +254,12 @@ mod tests {
         p.grav_acc = vec![[-1.0, -2.0, -3.0], [0.5, 0.25, 0.125]];
         p.potential = vec![-3.5, -4.5];
         p.zeta = vec![-0.01, -0.02];
+        p.m1 = vec![1e-3, 2e-3];
+        p.grad_m0 = vec![0.05, 0.06];
+        p.min_sep = vec![0.8, 0.7];
+        p.time_bin = vec![3, 17];
+        p.tick_begin = vec![1 << 20, 5];
+        p.tick_end = vec![1 << 21, 6];
         let mut words = Vec::new();
         p.pack_record(1, &mut words);
         p.pack_record(0, &mut words);

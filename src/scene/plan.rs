@@ -448,6 +448,23 @@ impl RunPlan {
                 g.params.solver, g.g_const
             );
         }
+        if self.has_forces() && time.end > 0.0 {
+            let how = match (time.stepping, time.limiter) {
+                (crate::integrate::Stepping::Global, _) => {
+                    "one global step, the smallest any particle needs".to_string()
+                }
+                (_, true) if self.hydro.is_some() => format!(
+                    "individual, {} power-of-two bins, limiter: at most {}× a neighbour's step",
+                    crate::integrate::bins::BINS,
+                    time.limiter_factor
+                ),
+                _ => format!(
+                    "individual, {} power-of-two bins, no limiter",
+                    crate::integrate::bins::BINS
+                ),
+            };
+            let _ = writeln!(s, "time steps {how}; Courant factor {}", time.courant);
+        }
         if self.hydro.is_some() {
             // Per step: ~2 h iterations, the gradient pass, the force loop
             // (about 2 n pairs with r < max(H_a, H_b)).

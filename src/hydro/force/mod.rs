@@ -106,11 +106,15 @@ impl Gathered {
 
 /// The forces on the members of `groups` (indices into the store `parts`,
 /// whose every particle has H, ρ, Ω, P, c, v, α, f^B and u, ghosts
-/// included), in group order.
+/// included), in group order; members that are not `active` (indexed like
+/// the store: with individual time steps, the particles whose step does
+/// not end now) get zero and cost nothing.
+#[allow(clippy::too_many_arguments)]
 pub fn hydro_forces<K: Kernel, B: Boundary>(
     bnd: &B,
     parts: &Particles,
     groups: &[Group],
+    active: &[bool],
     tree: &ScatterTree,
     visc: &ViscosityParams,
     zeta_factor: f64,
@@ -134,7 +138,15 @@ pub fn hydro_forces<K: Kernel, B: Boundary>(
     let per_group: Vec<Vec<ForceOut>> = groups
         .par_iter()
         .map_init(Gathered::default, |gath, g| {
-            let g_hmax = parts.h[g.range()].iter().copied().fold(0.0, f64::max);
+            if !g.range().any(|i| active[i]) {
+                progress.advance(g.range().len() as u64);
+                return vec![ForceOut::default(); g.range().len()];
+            }
+            let g_hmax = g
+                .range()
+                .filter(|&i| active[i])
+                .map(|i| parts.h[i])
+                .fold(0.0, f64::max);
             gath.idx.clear();
             tree.candidates(bnd, g, g_hmax, &parts.pos, &parts.h, &mut gath.idx);
             gath.fill(parts, pf, K::SIGMA);
@@ -142,7 +154,10 @@ pub fn hydro_forces<K: Kernel, B: Boundary>(
                 #[inline(always)]
                 || {
                     g.range()
-                        .map(|a| particle_force::<K, B>(bnd, parts, &pt, pf, a, gath, visc))
+                        .map(|a| match active[a] {
+                            true => particle_force::<K, B>(bnd, parts, &pt, pf, a, gath, visc),
+                            false => ForceOut::default(),
+                        })
                         .collect()
                 },
             );

@@ -1,0 +1,135 @@
+"""Individual (block) time steps: power-of-two bins and the limiter.
+
+The Sedov blast is the hard case of individual steps: cold gas at rest
+wants steps as long as the run, while the blast's centre needs thousands
+of steps. With the limiter (Saitoh & Makino 2009) it must give the
+global-step answer at a fraction of the particle updates; without it the
+cold gas sleeps through the shock, which runs into it unanswered, and
+energy is lost.
+"""
+
+from __future__ import annotations
+
+import shutil
+import sys
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
+import consph_tools as ct  # noqa: E402
+import validate_sedov  # noqa: E402
+
+ROOT = ct.REPO
+SEDOV = ROOT / "problems" / "sedov.toml"
+SOD = ROOT / "problems" / "sod.toml"
+#: 32^3, the resolution of test_hydro.py's Sedov check.
+SEDOV_N = {"initial_conditions.n_particles": 32768}
+VARIANTS = {
+    "individual": {},
+    "no_limiter": {"time.limiter": False},
+    "global": {"time.stepping": "global"},
+}
+BINS = 24
+
+
+@pytest.fixture(scope="module")
+def sedov(tmp_path_factory):
+    """The three runs of the blast to t = 0.05 (about 70 s in all)."""
+    out = {}
+    for name, sets in VARIANTS.items():
+        d = tmp_path_factory.mktemp(f"sedov_{name}")
+        ct.run(SEDOV, d, {**SEDOV_N, **sets}, timeout=900)
+        out[name] = d
+    return out
+
+
+def analyse(d: Path) -> dict:
+    return validate_sedov.analyse(d / "snapshot_0001.hdf5")
+
+
+def test_individual_steps_give_the_global_step_blast(sedov):
+    ind, glob = analyse(sedov["individual"]), analyse(sedov["global"])
+    # The bound of test_hydro.py at this resolution (+5 % measured), and
+    # the global step's answer within 1 %.
+    assert abs(ind["R_rel_error"]) <= 0.08, ind
+    assert abs(ind["R_measured"] / glob["R_measured"] - 1.0) <= 0.01, (ind, glob)
+    assert ind["peak_compression"] == pytest.approx(glob["peak_compression"], rel=0.05)
+    assert ind["cold_fraction"] == 0.0
+    # Energy at the block ends, where every particle is synchronised.
+    assert ct.energy_error(sedov["individual"]) <= 1e-2
+    p, _ = ct.conservation(sedov["individual"])
+    assert p <= 1e-12, p
+
+
+def test_without_the_limiter_cold_gas_sleeps_through_the_shock(sedov):
+    off = analyse(sedov["no_limiter"])
+    # Most of the gas the shock should have reached has not responded,
+    # the shock lags far behind, and energy is not conserved.
+    assert off["cold_fraction"] >= 0.3, off["cold_fraction"]
+    assert off["R_rel_error"] <= -0.15, off["R_rel_error"]
+    assert ct.energy_error(sedov["no_limiter"]) >= 0.1
+    rows = ct.read_diagnostics(sedov["no_limiter"])
+    assert sum(r["n_woken"] for r in rows) == 0
+    rows = ct.read_diagnostics(sedov["individual"])
+    assert sum(r["n_woken"] for r in rows) > 0
+
+
+def test_individual_steps_update_fewer_particles(sedov):
+    ind = ct.particle_updates(ct.read_diagnostics(sedov["individual"]))
+    glob = ct.particle_updates(ct.read_diagnostics(sedov["global"]))
+    # 5.7x measured at this size.
+    assert glob / ind >= 3.0, (glob, ind)
+
+
+def test_bins_and_active_counts_in_the_diagnostics(sedov):
+    cols = ct.columns(sedov["individual"] / "diagnostics.csv")
+    bins = [f"bin_{k:02d}" for k in range(BINS)]
+    assert [c for c in cols if c.startswith("bin_")] == bins
+    assert "n_active" in cols and "n_woken" in cols
+    rows = ct.read_diagnostics(sedov["individual"])
+    n = rows[0]["n_particles"]
+    assert all(sum(r[b] for b in bins) == n for r in rows)
+    assert rows[0]["n_active"] == n and rows[-1]["n_active"] == n
+    assert min(r["n_active"] for r in rows) < n / 10
+    assert max(max(k for k, b in enumerate(bins) if r[b] > 0) for r in rows) >= 4
+    for r in ct.read_diagnostics(sedov["global"]):
+        assert r["bin_00"] == n and r["n_active"] == n
+
+
+def test_sod_individual_steps_match_the_global_step(tmp_path):
+    """Sod's steps are nearly uniform: the bins must change nothing but
+    the step, and the result stays within its tolerance."""
+    import validate_sod
+    sets = {"initial_conditions.n_particles": 9216, "sph.neighbours.n": 100}
+    res = {}
+    for name, extra in (("individual", {}), ("global", {"time.stepping": "global"})):
+        d = tmp_path / name
+        ct.run(SOD, d, {**sets, **extra}, timeout=600)
+        res[name] = validate_sod.analyse(d / "snapshot_0002.hdf5")
+        assert ct.energy_error(d) <= 1e-3
+    assert res["individual"]["L1"] <= 0.025, res["individual"]["L1"]
+    assert abs(res["individual"]["L1"] - res["global"]["L1"]) <= 0.002, res
+
+
+def test_sedov_two_ranks_match_one_with_the_limiter(tmp_path):
+    """Waking crosses ranks (the limiter's bounds travel back to the
+    owners of ghosts): the snapshots must agree bit for bit."""
+    mpirun = shutil.which("mpirun")
+    assert mpirun, "mpirun not found (scripts/setup installs mpich)"
+    sets = {"initial_conditions.n_particles": 4096, "sph.neighbours.n": 100,
+            "time.end": 0.01}
+    one, two = tmp_path / "one", tmp_path / "two"
+    ct.run(SEDOV, one, sets, threads=1, timeout=600)
+    ct.run(SEDOV, two, sets, threads=1, mpirun=f"{mpirun} -n 2", timeout=600)
+    rows = ct.read_diagnostics(two)
+    assert sum(r["n_woken"] for r in rows) > 0
+    assert min(r["n_active"] for r in rows) < rows[0]["n_particles"]
+    fields = ("Coordinates", "Velocities", "InternalEnergy", "Density", "SmoothingLength",
+              "Pressure", "PartitionOfUnity")
+    assert ct.differing_fields(one / "snapshot_0001.hdf5", two / "snapshot_0001.hdf5",
+                               fields) == []
+    with h5py.File(two / "snapshot_0001.hdf5") as f:
+        assert np.all(np.isfinite(f["PartType0/InternalEnergy"][...]))

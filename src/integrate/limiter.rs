@@ -1,0 +1,150 @@
+//! The time-step limiter's neighbour pass (Saitoh & Makino 2009, ApJ 697,
+//! L99; Durier & Dalla Vecchia 2012, MNRAS 419, 465).
+//!
+//! With individual steps a cold particle in a long step does not feel a
+//! shock until its step ends: hot gas streams through it and energy is
+//! not conserved. The limiter keeps every pair of neighbours within a
+//! factor F of each other's step: a particle's next step is at most F
+//! times each neighbour's, and a particle whose neighbour now needs a step
+//! more than F times shorter than its own is woken (its step cut short, at
+//! once). Neighbours are pairs with r_ab < max(H_a, H_b), the pairs of the
+//! symmetric force loop.
+
+use crate::domain::Group;
+use crate::math::Vec3;
+use crate::neighbours::{Boundary, ScatterTree};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// The largest step each particle of the store may take, from the pairs
+/// of the `active` members of `groups` (store indices) with every particle
+/// of the store: for a pair (a, b), with a active,
+/// limit_b ≤ F step_a and limit_a ≤ F step_b, where `step` is each
+/// particle's step (the new one of an active particle, the current one of
+/// the others). Infinite where no neighbour limits. `tree` is the scatter
+/// tree over the whole store.
+#[allow(clippy::too_many_arguments)]
+pub fn neighbour_limits<B: Boundary>(
+    bnd: &B,
+    pos: &[Vec3],
+    h: &[f64],
+    groups: &[Group],
+    active: &[bool],
+    step: &[f64],
+    tree: &ScatterTree,
+    factor: f64,
+) -> Vec<f64> {
+    // Positive doubles order as their bits do, so an atomic minimum of the
+    // bits is the minimum of the values.
+    let limit: Vec<AtomicU64> = (0..pos.len())
+        .map(|_| AtomicU64::new(f64::INFINITY.to_bits()))
+        .collect();
+    let lower = |i: usize, dt: f64| {
+        limit[i].fetch_min(dt.to_bits(), Ordering::Relaxed);
+    };
+    groups.par_iter().for_each_init(Vec::new, |cand, g| {
+        let members: Vec<usize> = g.range().filter(|&a| active[a]).collect();
+        if members.is_empty() {
+            return;
+        }
+        let (mut s_min, mut s_max, mut h_max) = (f64::INFINITY, 0.0f64, 0.0f64);
+        for &a in &members {
+            s_min = s_min.min(step[a]);
+            s_max = s_max.max(step[a]);
+            h_max = h_max.max(h[a]);
+        }
+        cand.clear();
+        tree.candidates(bnd, g, h_max, pos, h, cand);
+        for &b in cand.iter() {
+            let b = b as usize;
+            let sb = step[b];
+            // Only a candidate out of the factor with some member matters.
+            if sb <= factor * s_min && factor * sb >= s_max {
+                continue;
+            }
+            for &a in &members {
+                if a == b {
+                    continue;
+                }
+                let r2: f64 = (0..3)
+                    .map(|d| bnd.separation(pos[a][d] - pos[b][d], d).powi(2))
+                    .sum();
+                if r2 >= (h[a] * h[a]).max(h[b] * h[b]) {
+                    continue;
+                }
+                if sb > factor * step[a] {
+                    lower(b, factor * step[a]);
+                }
+                if factor * sb < step[a] {
+                    lower(a, factor * sb);
+                }
+            }
+        }
+    });
+    limit
+        .into_iter()
+        .map(|l| f64::from_bits(l.into_inner()))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::domain::{build_groups, curve_key};
+    use crate::neighbours::{Open, SimBox};
+
+    /// A line of particles 0.1 apart with H = 0.25: each has two
+    /// neighbours on either side.
+    fn line(n: usize) -> (Vec<Vec3>, Vec<f64>, Vec<Group>) {
+        let pos: Vec<Vec3> = (0..n).map(|i| [0.1 * i as f64, 0.0, 0.0]).collect();
+        let sim_box = SimBox::bounding(&pos);
+        let keys: Vec<u64> = pos.iter().map(|&x| curve_key(x, &sim_box)).collect();
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by_key(|&i| keys[i]);
+        let pos: Vec<Vec3> = order.iter().map(|&i| pos[i]).collect();
+        let keys: Vec<u64> = order.iter().map(|&i| keys[i]).collect();
+        let groups = build_groups(&keys, &pos, 4);
+        (pos, vec![0.25; n], groups)
+    }
+
+    #[test]
+    fn a_short_step_limits_its_neighbours_and_only_them() {
+        let n = 20;
+        let (pos, h, groups) = line(n);
+        let hot = pos.iter().position(|x| (x[0] - 1.0).abs() < 1e-9).unwrap();
+        let mut step = vec![1.0; n];
+        step[hot] = 1e-3;
+        let mut active = vec![false; n];
+        active[hot] = true;
+        let tree = ScatterTree::build(&groups, &h);
+        let limit = neighbour_limits(&Open, &pos, &h, &groups, &active, &step, &tree, 4.0);
+        for i in 0..n {
+            let r = (pos[i][0] - 1.0).abs();
+            let want = if i != hot && r < 0.25 {
+                4e-3
+            } else {
+                f64::INFINITY
+            };
+            assert_eq!(limit[i], want, "particle at x = {}", pos[i][0]);
+        }
+    }
+
+    #[test]
+    fn an_active_particle_is_limited_by_its_neighbours_steps() {
+        let n = 20;
+        let (pos, h, groups) = line(n);
+        let mut step = vec![1e-3; n];
+        let calm = pos.iter().position(|x| (x[0] - 1.0).abs() < 1e-9).unwrap();
+        step[calm] = 1.0;
+        let mut active = vec![false; n];
+        active[calm] = true;
+        let tree = ScatterTree::build(&groups, &h);
+        let limit = neighbour_limits(&Open, &pos, &h, &groups, &active, &step, &tree, 4.0);
+        assert_eq!(limit[calm], 4e-3);
+        // The inactive ones are not limited by a longer step.
+        assert!(limit
+            .iter()
+            .enumerate()
+            .all(|(i, &l)| i == calm || l == f64::INFINITY));
+    }
+}
