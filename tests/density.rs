@@ -2,9 +2,9 @@
 //! Wendland self-contribution bias) and brute-force sums over every
 //! particle, periodic and open, for random particles.
 
-use consph::domain::{build_groups, sort_order};
+use consph::domain::{build_groups, sort_order, Group};
 use consph::hydro::density::{solve_density, DensityParams};
-use consph::hydro::partition_of_unity::partition_of_unity;
+use consph::hydro::partition_of_unity::{partition_of_unity, Moments};
 use consph::kernel::{CubicSpline, Kernel, WendlandC2, WendlandC4, WendlandC6};
 use consph::neighbours::{Boundary, NeighbourTree, Open, Periodic, SimBox};
 use consph::particles::Particles;
@@ -192,6 +192,17 @@ fn far_particle_gets_a_bounded_smoothing_length() {
     assert_converged::<WendlandC4>(&p, 100.0, 1e-6);
 }
 
+/// The moments of every particle.
+fn pou_all<B: Boundary>(
+    bnd: &B,
+    p: &mut Particles,
+    groups: &[Group],
+    tree: &NeighbourTree,
+) -> (Vec<Moments>, u64) {
+    let all = vec![true; p.len()];
+    partition_of_unity::<WendlandC4, B, false, false>(bnd, p, groups, &all, tree, &())
+}
+
 #[test]
 fn partition_of_unity_of_lattice_is_one_and_random_scatters() {
     let b = unit_box(true);
@@ -199,14 +210,7 @@ fn partition_of_unity_of_lattice_is_one_and_random_scatters() {
     let pos = lattice_positions(8000, [1.0; 3]).unwrap();
     let (mut p, _, groups) = solve::<WendlandC4, _>(&bnd, pos, b, 200.0, 1e-8);
     let tree = NeighbourTree::build(&groups, &b);
-    let (m, _) = partition_of_unity::<WendlandC4, _, false, false>(
-        &bnd,
-        &mut p,
-        &groups,
-        &vec![true; groups.last().map_or(0, |g| g.end)],
-        &tree,
-        &(),
-    );
+    let (m, _) = pou_all(&bnd, &mut p, &groups, &tree);
     for mi in &m {
         assert!((mi.m0 - 1.0).abs() < 1e-10, "lattice M0 {}", mi.m0);
         assert!(mi.grad < 1e-10 && mi.m1 < 1e-10);
@@ -214,14 +218,7 @@ fn partition_of_unity_of_lattice_is_one_and_random_scatters() {
     let pos = random_positions(8000, [1.0; 3], 3);
     let (mut p, _, groups) = solve::<WendlandC4, _>(&bnd, pos, b, 200.0, 1e-8);
     let tree = NeighbourTree::build(&groups, &b);
-    let (m, _) = partition_of_unity::<WendlandC4, _, false, false>(
-        &bnd,
-        &mut p,
-        &groups,
-        &vec![true; groups.last().map_or(0, |g| g.end)],
-        &tree,
-        &(),
-    );
+    let (m, _) = pou_all(&bnd, &mut p, &groups, &tree);
     let mean = m.iter().map(|x| x.m0).sum::<f64>() / m.len() as f64;
     let std = (m.iter().map(|x| (x.m0 - mean).powi(2)).sum::<f64>() / m.len() as f64).sqrt();
     assert!((mean - 1.0).abs() < 2e-2, "random mean M0 {mean}");
@@ -265,14 +262,7 @@ fn results_do_not_depend_on_group_size() {
         };
         p.h.iter_mut().for_each(|h| *h = 0.19);
         solve_density::<WendlandC4, _>(&bnd, &mut p, &groups, &tree, &params, &()).unwrap();
-        partition_of_unity::<WendlandC4, _, false, false>(
-            &bnd,
-            &mut p,
-            &groups,
-            &vec![true; groups.last().map_or(0, |g| g.end)],
-            &tree,
-            &(),
-        );
+        pou_all(&bnd, &mut p, &groups, &tree);
         p
     };
     let a = run(4);

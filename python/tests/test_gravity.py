@@ -170,26 +170,25 @@ def test_plummer_sphere_stays_in_equilibrium(tmp_path):
 
 
 def test_evrard_collapse_conserves_energy_and_peaks_in_time(tmp_path):
-    """5000 particles to t = 1.5, past the thermal-energy peak (t = 1.1-1.2).
+    """5000 particles to t = 3 with individual time steps (the default),
+    through the collapse, the bounce and the settling.
 
-    Energy within 2 %, looser than the 1 % of the full-size run
-    (problems/evrard.toml, 50k particles, to t = 3): at a tenth of the
-    particles the kernel (H ~ N^-1/3) is 2.2 times wider, and the bounce,
-    where the energy error of SPH with adaptive softening concentrates,
-    is carried by a core of a few smoothing lengths. (The first build with
-    gravity measured 1.2e-4 and a peak at t = 1.13 here, so the bound has
-    room.) The peak window is the full-size one. About 90 s on 2 loaded
-    cores with that build, half of it in the gravity stage."""
+    Energy within the full-size run's 1 % at the block ends, where every
+    particle is synchronised (1.4e-3 measured with the first build of
+    individual steps, 1.3e-3 at 10k; the global step gave 1.2e-4 at 10k).
+    The peak window is the full-size one. About 70 s on 2 cores."""
     out = tmp_path / "evrard"
-    sets = {"initial_conditions.n_particles": 5000, "time.end": 1.5, **neighbours(EVRARD, 100)}
+    sets = {"initial_conditions.n_particles": 5000, **neighbours(EVRARD, 100)}
     ct.run(EVRARD, out, sets, timeout=TIMEOUT)
-    r = vg.analyse_evrard(out, t_max=1.5)
-    assert r["t_end"] == pytest.approx(1.5, rel=1e-12)
-    assert r["energy"]["max"] <= 0.02, vg.report_evrard(r)
+    r = vg.analyse_evrard(out)
+    assert r["t_end"] == pytest.approx(3.0, rel=1e-12)
+    assert r["energy"]["max"] <= 0.01, vg.report_evrard(r)
     lo, hi = vg.EVRARD_PEAK_WINDOW
     assert lo <= r["t_peak_int"] <= hi, vg.report_evrard(r)
     p = r["profile"]  # the t = 0.8 snapshot exists and has gas falling in
     assert p["time"] == pytest.approx(0.8) and np.nanmin(p["v_r"]) < 0
+    rows = ct.read_diagnostics(out)
+    assert min(r["n_active"] for r in rows) < 5000 / 4  # the bins were used
 
 
 # -- refusals and hard cases ---------------------------------------------------------------

@@ -39,6 +39,11 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
         right: None,
         blast_energy: None,
         ambient_pressure: None,
+        cloud_mass_g: None,
+        cloud_radius_cm: None,
+        angular_velocity_rad_s: None,
+        perturbation_amplitude: None,
+        cloud: None,
         relax_steps: None,
     };
     let (mut parts, mut sim_box) = generate(

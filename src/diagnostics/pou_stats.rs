@@ -5,6 +5,8 @@
 
 use crate::comm::Comm;
 use crate::hydro::partition_of_unity::Moments;
+use crate::particles::Particles;
+use std::ops::Range;
 
 /// The statistics of one step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -54,27 +56,52 @@ impl PouStats {
 /// first, then squared deviations), which keeps it accurate when it is
 /// small: σ(M0) reaches 1e-5 and below on ordered sets.
 pub fn pou_stats(comm: &Comm, moments: &[Moments]) -> PouStats {
-    let n = comm.sum_f64(moments.len() as f64).max(1.0);
-    let local = [
-        moments.iter().map(|m| m.m0).sum::<f64>(),
-        moments.iter().map(|m| m.m1).sum::<f64>(),
-        moments.iter().map(|m| m.grad).sum::<f64>(),
-    ];
+    reduce(comm, moments.len(), |i| {
+        let m = &moments[i];
+        [m.m0, m.m1, m.grad, m.min_sep]
+    })
+}
+
+/// [`pou_stats`] of the moments stored with the particles `own` of `p`
+/// (each particle's of its last step, with individual time steps).
+pub fn pou_stats_stored(comm: &Comm, p: &Particles, own: Range<usize>) -> PouStats {
+    let s = own.start;
+    reduce(comm, own.len(), |k| {
+        let i = s + k;
+        [p.m0[i], p.m1[i], p.grad_m0[i], p.min_sep[i]]
+    })
+}
+
+/// The statistics of `n` local particles whose [M0, M1, G, nearest
+/// separation] `at` gives.
+fn reduce(comm: &Comm, n: usize, at: impl Fn(usize) -> [f64; 4]) -> PouStats {
+    let count = comm.sum_f64(n as f64).max(1.0);
+    let mut local = [0.0; 3];
+    let (mut m0_min, mut m0_max) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut m1_max, mut grad_max, mut sep_min) = (0.0f64, 0.0f64, f64::INFINITY);
+    for i in 0..n {
+        let [m0, m1, grad, sep] = at(i);
+        local[0] += m0;
+        local[1] += m1;
+        local[2] += grad;
+        m0_min = m0_min.min(m0);
+        m0_max = m0_max.max(m0);
+        m1_max = m1_max.max(m1);
+        grad_max = grad_max.max(grad);
+        sep_min = sep_min.min(sep);
+    }
     let sums = comm.sum_f64s(&local);
-    let m0_mean = sums[0] / n;
-    let dev2: f64 = moments.iter().map(|m| (m.m0 - m0_mean).powi(2)).sum();
-    let fold = |f: fn(&Moments) -> f64, init: f64, op: fn(f64, f64) -> f64| {
-        moments.iter().map(f).fold(init, op)
-    };
+    let m0_mean = sums[0] / count;
+    let dev2: f64 = (0..n).map(|i| (at(i)[0] - m0_mean).powi(2)).sum();
     PouStats {
         m0_mean,
-        m0_std: (comm.sum_f64(dev2) / n).sqrt(),
-        m0_min: comm.min_f64(fold(|m| m.m0, f64::INFINITY, f64::min)),
-        m0_max: comm.max_f64(fold(|m| m.m0, f64::NEG_INFINITY, f64::max)),
-        m1_mean: sums[1] / n,
-        m1_max: comm.max_f64(fold(|m| m.m1, 0.0, f64::max)),
-        grad_m0_mean: sums[2] / n,
-        grad_m0_max: comm.max_f64(fold(|m| m.grad, 0.0, f64::max)),
-        min_separation: comm.min_f64(fold(|m| m.min_sep, f64::INFINITY, f64::min)),
+        m0_std: (comm.sum_f64(dev2) / count).sqrt(),
+        m0_min: comm.min_f64(m0_min),
+        m0_max: comm.max_f64(m0_max),
+        m1_mean: sums[1] / count,
+        m1_max: comm.max_f64(m1_max),
+        grad_m0_mean: sums[2] / count,
+        grad_m0_max: comm.max_f64(grad_max),
+        min_separation: comm.min_f64(sep_min),
     }
 }

@@ -4,7 +4,7 @@
 //! for non-finite values. Each works on the particles whose step ends now
 //! (see `time_steps.rs`); the others are read as neighbours, predicted.
 
-use super::{shifted, Simulation};
+use super::Simulation;
 use crate::eos::Eos;
 use crate::hydro::force::{hydro_forces, ViscosityParams};
 use crate::integrate::limiter::neighbour_limits;
@@ -114,8 +114,8 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
     /// gravity (`acceleration_dt`).
     pub(super) fn forces(&mut self, scatter: &ScatterTree, visc: &ViscosityParams) -> u64 {
         let own = self.halo.local.clone();
-        let groups: Vec<_> = self.groups.iter().map(|g| shifted(g, own.start)).collect();
         let active = self.active();
+        let groups = self.active_groups(&active);
         let bar = self.stage_bar("forces");
         // Adaptive softening's correction: −(G/2) Σ m_b [ζ_a/Ω_a ∇W(H_a) +
         // ζ_b/Ω_b ∇W(H_b)] (Price & Monaghan 2007, eq. 26), the shape of
@@ -148,7 +148,9 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
         if poison && !own.is_empty() {
             p.acc[own.start][0] = f64::NAN;
         }
-        for (k, (i, f)) in own.clone().zip(&out).enumerate() {
+        let members = groups.iter().flat_map(|g| g.range());
+        for (i, f) in members.zip(&out) {
+            let k = i - own.start;
             if !active[i] || (poison && i == own.start) {
                 continue;
             }
@@ -189,7 +191,7 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
             };
         }
         self.halo.refresh(self.comm, &mut [&mut step]);
-        let groups: Vec<_> = self.groups.iter().map(|g| shifted(g, own.start)).collect();
+        let groups = self.active_groups(&active);
         let mut limit = neighbour_limits(
             &self.bnd,
             &p.pos,

@@ -16,14 +16,14 @@
 use super::output::{diagnostics_row, Work};
 use super::{global_bounding, InitialState, RunOptions};
 use crate::comm::Comm;
-use crate::diagnostics::{conserved, pou_stats, Conserved, DiagnosticsCsv, PouStats, Timers};
+use crate::diagnostics::{conserved, pou_stats_stored, Conserved, DiagnosticsCsv, PouStats, Timers};
 use crate::domain::{
     balanced_split, build_groups, curve_key, migrate, sort_order, Group, Halo, KeySplit,
 };
 use crate::hydro::density::{
     first_guess_distributed, solve_density_within, DensityParams, DensityReport, Within,
 };
-use crate::hydro::partition_of_unity::{partition_of_unity, Moments};
+use crate::hydro::partition_of_unity::partition_of_unity;
 use crate::io::snapshot::{snapshot_path, write_snapshot_ranks, SnapshotMeta};
 use crate::kernel::Kernel;
 use crate::neighbours::{Boundary, NeighbourTree, SimBox};
@@ -711,9 +711,9 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         &mut self,
         tree: &NeighbourTree,
     ) -> u64 {
-        let shift = self.halo.local.start;
-        let groups: Vec<Group> = self.groups.iter().map(|g| shifted(g, shift)).collect();
+        let own = self.halo.local.clone();
         let active = self.active();
+        let groups = self.active_groups(&active);
         let bar = self.stage_bar("partition of unity");
         let (moments, pairs) = partition_of_unity::<K, B, VEL, ZETA>(
             &self.bnd,
@@ -725,28 +725,29 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         );
         bar.finish_and_clear();
         if VEL {
-            self.curl = moments.iter().map(|m| m.curl_sum).collect();
+            self.curl = vec![0.0; own.len()];
+            let members = groups.iter().flat_map(|g| g.range());
+            for (i, m) in members.zip(&moments) {
+                self.curl[i - own.start] = m.curl_sum;
+            }
         }
         pairs
+    }
+
+    /// The groups (store indices) with a member in `active`.
+    fn active_groups(&self, active: &[bool]) -> Vec<Group> {
+        let shift = self.halo.local.start;
+        self.groups
+            .iter()
+            .map(|g| shifted(g, shift))
+            .filter(|g| g.range().any(|i| active[i]))
+            .collect()
     }
 
     /// The partition-of-unity statistics over every particle of every
     /// rank, each with the moments of its last step.
     fn pou_stats(&self) -> PouStats {
-        let p = &self.parts;
-        let moments: Vec<Moments> = self
-            .halo
-            .local
-            .clone()
-            .map(|i| Moments {
-                m0: p.m0[i],
-                grad: p.grad_m0[i],
-                m1: p.m1[i],
-                min_sep: p.min_sep[i],
-                ..Moments::default()
-            })
-            .collect();
-        pou_stats(self.comm, &moments)
+        pou_stats_stored(self.comm, &self.parts, self.halo.local.clone())
     }
 
     /// Snapshot `index` from every rank's particles, rows in global key

@@ -21,23 +21,8 @@ pub fn direct_sum<K: Kernel>(
     eps: &[f64],
     g_const: f64,
 ) -> (Vec<Vec3>, Vec<f64>) {
-    direct_sum_targets::<K>(pos, mass, eps, 0..pos.len(), g_const)
-}
-
-/// [`direct_sum`] for the particles `targets` only.
-pub fn direct_sum_targets<K: Kernel>(
-    pos: &[Vec3],
-    mass: &[f64],
-    eps: &[f64],
-    targets: std::ops::Range<usize>,
-    g_const: f64,
-) -> (Vec<Vec3>, Vec<f64>) {
-    check_lengths(pos, mass, eps);
-    let soft = Softening::<K>::new();
-    targets
-        .into_par_iter()
-        .map(|a| field_at(&soft, pos, mass, eps, a, g_const))
-        .unzip()
+    let all: Vec<usize> = (0..pos.len()).collect();
+    direct_sum_at::<K>(pos, mass, eps, &all, g_const)
 }
 
 /// [`direct_sum`] for the particles listed in `targets` (any order), in

@@ -41,7 +41,7 @@ pub mod walk;
 #[cfg(test)]
 mod tests;
 
-pub use direct::{direct_sum, direct_sum_at, direct_sum_targets, potential_energy};
+pub use direct::{direct_sum, direct_sum_at, potential_energy};
 pub use distributed::{direct_field, tree_field};
 pub use group_walk::{field_grouped, GROUP_SIZE};
 pub use octree::{Node, Octree, DEFAULT_LEAF_SIZE};
