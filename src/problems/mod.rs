@@ -4,10 +4,14 @@
 //! with equal-mass particles of mean density `density`; `plummer` makes an
 //! isolated Plummer sphere of unit mass in an open box, and `evrard` and
 //! `polytrope` isolated gas spheres of unit mass and radius, at rest, from
-//! a stretched fcc ball (`sphere`). IDs are 1 … N.
+//! a stretched fcc ball (`sphere`); `boss_bodenheimer` the rotating cloud
+//! of Boss & Bodenheimer (1979) from a point-symmetric fcc ball
+//! (`symmetric_sphere`), its m = 2 perturbation in the particle masses.
+//! IDs are 1 … N.
 //! `shock_tube` and `sedov` set up the hydrodynamics tests. `file` reads a
 //! snapshot-layout HDF5 file instead (see `io::ic`).
 
+mod boss_bodenheimer;
 mod evrard;
 mod halton;
 mod lattice;
@@ -19,7 +23,12 @@ mod rng;
 mod sedov;
 mod shock_tube;
 mod sphere;
+mod symmetric_sphere;
 
+pub use boss_bodenheimer::{
+    boss_bodenheimer, cos_2phi, Cloud, CloudCgs, CloudParticles, BB_AMPLITUDE, BB_ANGULAR_VELOCITY,
+    BB_MASS_G, BB_RADIUS_CM,
+};
 pub use evrard::{evrard, evrard_density, evrard_mass_fraction};
 pub use halton::{halton_positions, radical_inverse};
 pub use lattice::lattice_positions;
@@ -34,6 +43,7 @@ pub use rng::Rng;
 pub use sedov::deposit_blast;
 pub use shock_tube::shock_tube;
 pub use sphere::{lattice_sphere, stretched_sphere};
+pub use symmetric_sphere::symmetric_lattice_sphere;
 
 use crate::kernel::{CubicSpline, KernelKind, WendlandC2, WendlandC4, WendlandC6};
 use crate::math::Vec3;
@@ -55,6 +65,26 @@ pub struct GasContext {
 
 /// Particles of a generator in its box; `n` particles, seeded.
 pub fn generate(ic: &IcParams, n: u64, gas: &GasContext) -> Result<(Particles, SimBox), String> {
+    if ic.generator == Generator::BossBodenheimer {
+        // The run plan resolves the cloud into the scene's units; without a
+        // plan, the cloud's own units (M = R = 1, G = 1).
+        let cloud = ic.cloud.unwrap_or_else(|| {
+            let cgs = CloudCgs::of(ic);
+            let units = cgs.units().resolve().expect("positive cloud units");
+            cgs.in_units(&units, ic.internal_energy)
+        });
+        let p = boss_bodenheimer(n as usize, ic.seed, &cloud)?;
+        let sim_box = SimBox::bounding(&p.pos);
+        let n = p.pos.len();
+        let parts = Particles::new(
+            (1..=n as u64).collect(),
+            p.pos,
+            p.vel,
+            p.mass,
+            vec![cloud.internal_energy; n],
+        );
+        return Ok((parts, sim_box));
+    }
     let at_rest = |n: usize| vec![[0.0; 3]; n];
     let sphere = match ic.generator {
         Generator::Plummer => {
@@ -102,9 +132,11 @@ pub fn generate(ic: &IcParams, n: u64, gas: &GasContext) -> Result<(Particles, S
             let (l, r) = (ic.left.expect("validated"), ic.right.expect("validated"));
             return Ok((shock_tube(n, size, &l, &r, gas.gamma)?, sim_box));
         }
-        Generator::Plummer | Generator::Evrard | Generator::Polytrope | Generator::File => {
-            return Err("generate: not a box generator".into())
-        }
+        Generator::Plummer
+        | Generator::Evrard
+        | Generator::Polytrope
+        | Generator::BossBodenheimer
+        | Generator::File => return Err("generate: not a box generator".into()),
     };
     let n = pos.len();
     let mass = ic.density * sim_box.volume() / n as f64;
@@ -172,5 +204,40 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn boss_bodenheimer_in_its_own_units_without_a_plan() {
+        let ic: IcParams = toml::from_str(
+            "generator = \"boss_bodenheimer\"\nn_particles = 1000\ninternal_energy = 0.5",
+        )
+        .unwrap();
+        ic.validate().unwrap();
+        let (p, b) = generate(&ic, 1000, &gas()).unwrap();
+        assert!(!b.periodic);
+        assert_eq!(p.id, (1..=1000).collect::<Vec<u64>>());
+        assert!((p.mass.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        assert!(p.u.iter().all(|&u| u == 0.5));
+        // Ω = 7.2e-13 rad/s in the time unit √(R³/(G M)) of the cloud.
+        let t = (BB_RADIUS_CM.powi(3) / (crate::units::G_CGS * BB_MASS_G)).sqrt();
+        let (x, v) = (p.pos[0], p.vel[0]);
+        assert!((v[1] / x[0] - BB_ANGULAR_VELOCITY * t).abs() < 1e-12);
+        // The plan's cloud, when set, is used as it is.
+        let cloud = Cloud {
+            mass: 2.0,
+            radius: 3.0,
+            omega: 0.0,
+            amplitude: 0.0,
+            internal_energy: -1.0,
+        };
+        let ic = IcParams {
+            cloud: Some(cloud),
+            ..ic
+        };
+        let (p, _) = generate(&ic, 1000, &gas()).unwrap();
+        assert!((p.mass.iter().sum::<f64>() - 2.0).abs() < 1e-12);
+        assert!(p.pos.iter().all(|x| crate::math::norm(*x) < 3.0));
+        assert!(p.vel.iter().all(|v| v.iter().all(|&c| c == 0.0)));
+        assert!(p.u.iter().all(|&u| u == -1.0));
     }
 }

@@ -1,6 +1,8 @@
 //! `[initial_conditions]` of a scene.
 
+use super::boss_bodenheimer::{Cloud, CloudCgs};
 use crate::math::Vec3;
+use crate::units::Units;
 use serde::{Deserialize, Serialize};
 
 /// The IC generator.
@@ -35,15 +37,26 @@ pub enum Generator {
     /// An n = 1 polytrope (γ = 2) of M = R = 1 at rest, in hydrostatic
     /// equilibrium (u from the profile), in an open box.
     Polytrope,
+    /// The rotating uniform cloud of Boss & Bodenheimer (1979) as Burkert &
+    /// Bodenheimer (1993) set it up: mass `cloud_mass_g`, radius
+    /// `cloud_radius_cm`, solid-body rotation `angular_velocity_rad_s`
+    /// about z, and the m = 2 perturbation 1 + A cos 2φ
+    /// (`perturbation_amplitude`) in the particle masses; point-symmetric
+    /// (x, −x) pairs, so `n_particles` must be even. See
+    /// `problems::boss_bodenheimer`.
+    BossBodenheimer,
 }
 
 impl Generator {
     /// An isolated sphere in an open box (`plummer`, `evrard`,
-    /// `polytrope`): never periodic.
+    /// `polytrope`, `boss_bodenheimer`): never periodic.
     pub fn isolated_sphere(self) -> bool {
         matches!(
             self,
-            Generator::Plummer | Generator::Evrard | Generator::Polytrope
+            Generator::Plummer
+                | Generator::Evrard
+                | Generator::Polytrope
+                | Generator::BossBodenheimer
         )
     }
 }
@@ -107,7 +120,7 @@ impl BoxSize {
 #[serde(deny_unknown_fields)]
 pub struct IcParams {
     /// "random", "lattice", "halton", "glass", "plummer", "evrard",
-    /// "polytrope", "shock_tube", "sedov" or "file".
+    /// "polytrope", "boss_bodenheimer", "shock_tube", "sedov" or "file".
     pub generator: Generator,
     /// Number of particles (generators: required; file ICs: if given, must
     /// match the file).
@@ -153,6 +166,27 @@ pub struct IcParams {
     /// `sedov`: the pressure of the ambient gas (code units).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ambient_pressure: Option<f64>,
+    /// `boss_bodenheimer`: the cloud mass in g (default 1.989e33, 1 M_sun).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cloud_mass_g: Option<f64>,
+    /// `boss_bodenheimer`: the cloud radius in cm (default 5e16).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cloud_radius_cm: Option<f64>,
+    /// `boss_bodenheimer`: the angular velocity Ω of the solid-body
+    /// rotation about z, in rad/s (default 7.2e-13).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angular_velocity_rad_s: Option<f64>,
+    /// `boss_bodenheimer`: the amplitude A of the m = 2 perturbation
+    /// ρ0 (1 + A cos 2φ), carried by the particle masses (default 0.1;
+    /// |A| < 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub perturbation_amplitude: Option<f64>,
+    /// `boss_bodenheimer`: the cloud in code units, set by the run plan
+    /// (`scene::resolve_plan`) from the cgs keys, the units and the
+    /// equation of state; not a scene key. Without it the generator uses
+    /// the units of the cloud itself (M = R = 1) and u = `internal_energy`.
+    #[serde(skip)]
+    pub cloud: Option<Cloud>,
 }
 
 fn default_seed() -> u64 {
@@ -164,6 +198,29 @@ fn default_density() -> f64 {
 }
 
 impl IcParams {
+    /// The total mass of the generated particles in code units of `units`,
+    /// when the scene fixes it (None for IC files).
+    pub fn total_mass(&self, units: &Units) -> Option<f64> {
+        let volume = || {
+            let e = self.box_size.unwrap_or_default().edges().ok()?;
+            Some(e[0] * e[1] * e[2])
+        };
+        match self.generator {
+            Generator::File => None,
+            Generator::Plummer | Generator::Evrard | Generator::Polytrope => Some(1.0),
+            Generator::BossBodenheimer => Some(CloudCgs::of(self).mass_g / units.mass_g),
+            Generator::ShockTube => {
+                let (l, r) = (self.left?, self.right?);
+                Some(0.5 * (l.density + r.density) * volume()?)
+            }
+            Generator::Random
+            | Generator::Lattice
+            | Generator::Halton
+            | Generator::Glass
+            | Generator::Sedov => Some(self.density * volume()?),
+        }
+    }
+
     /// True when the run has periodic boundaries.
     pub fn periodic(&self) -> bool {
         match (self.boundary, self.generator) {
@@ -274,6 +331,51 @@ impl IcParams {
                     "needs a positive ambient pressure",
                 )?;
             }
+            Generator::BossBodenheimer => {
+                let n = self.n_particles.expect("checked above");
+                if n < 2 || n % 2 == 1 {
+                    let hint = if n < 2 {
+                        "use at least 2".to_string()
+                    } else {
+                        format!("use {} or {}", n - 1, n + 1)
+                    };
+                    return Err(format!(
+                        "initial_conditions.n_particles = {n}: generator = \"boss_bodenheimer\" \
+                         places point-symmetric pairs (x and −x), so n_particles must be even; \
+                         {hint}"
+                    ));
+                }
+                let bad = |key: &str, x: f64, what: &str| -> Result<(), String> {
+                    Err(format!(
+                        "initial_conditions.{key} = {x}: {what} (generator = \"boss_bodenheimer\")"
+                    ))
+                };
+                for (key, v) in [
+                    ("cloud_mass_g", self.cloud_mass_g),
+                    ("cloud_radius_cm", self.cloud_radius_cm),
+                ] {
+                    if let Some(x) = v.filter(|&x| !positive(x)) {
+                        return bad(key, x, "must be positive and finite");
+                    }
+                }
+                if let Some(w) = self.angular_velocity_rad_s.filter(|w| !w.is_finite()) {
+                    return bad(
+                        "angular_velocity_rad_s",
+                        w,
+                        "must be finite (rad/s about z; negative turns the other way)",
+                    );
+                }
+                if let Some(a) = self
+                    .perturbation_amplitude
+                    .filter(|&a| !(a > -1.0 && a < 1.0))
+                {
+                    return bad(
+                        "perturbation_amplitude",
+                        a,
+                        "must lie in (−1, 1), so that every mass ∝ 1 + A cos 2φ is positive",
+                    );
+                }
+            }
             _ => {}
         }
         for (key, set) in [
@@ -282,9 +384,23 @@ impl IcParams {
             ("blast_energy", self.blast_energy.is_some()),
             ("ambient_pressure", self.ambient_pressure.is_some()),
             ("relax_steps", self.relax_steps.is_some()),
+            ("cloud_mass_g", self.cloud_mass_g.is_some()),
+            ("cloud_radius_cm", self.cloud_radius_cm.is_some()),
+            (
+                "angular_velocity_rad_s",
+                self.angular_velocity_rad_s.is_some(),
+            ),
+            (
+                "perturbation_amplitude",
+                self.perturbation_amplitude.is_some(),
+            ),
         ] {
             let mine = match key {
                 "left" | "right" => Generator::ShockTube,
+                "cloud_mass_g"
+                | "cloud_radius_cm"
+                | "angular_velocity_rad_s"
+                | "perturbation_amplitude" => Generator::BossBodenheimer,
                 "relax_steps" if self.generator == Generator::Polytrope => Generator::Polytrope,
                 "relax_steps" => Generator::Glass,
                 _ => Generator::Sedov,
@@ -316,6 +432,7 @@ fn serde_plain(g: Generator) -> &'static str {
         Generator::Glass => "glass",
         Generator::Evrard => "evrard",
         Generator::Polytrope => "polytrope",
+        Generator::BossBodenheimer => "boss_bodenheimer",
     }
 }
 
@@ -329,7 +446,7 @@ mod tests {
 
     #[test]
     fn spheres_are_open_by_default() {
-        for g in ["plummer", "evrard", "polytrope"] {
+        for g in ["plummer", "evrard", "polytrope", "boss_bodenheimer"] {
             let p = ic(&format!("generator = \"{g}\"\nn_particles = 100"));
             assert!(!p.periodic(), "{g}");
             p.validate().expect(g);
@@ -343,7 +460,7 @@ mod tests {
 
     #[test]
     fn periodic_sphere_refused() {
-        for g in ["plummer", "evrard", "polytrope"] {
+        for g in ["plummer", "evrard", "polytrope", "boss_bodenheimer"] {
             let err = ic(&format!(
                 "generator = \"{g}\"\nn_particles = 100\nboundary = \"periodic\""
             ))
@@ -387,5 +504,81 @@ mod tests {
             err.contains("n_particles is required by generator = \"polytrope\""),
             "{err}"
         );
+    }
+
+    #[test]
+    fn boss_bodenheimer_keys_are_checked_and_its_own() {
+        let bb = |extra: &str| {
+            ic(&format!(
+                "generator = \"boss_bodenheimer\"\nn_particles = 100\n{extra}"
+            ))
+        };
+        bb(
+            "cloud_mass_g = 2e33\ncloud_radius_cm = 1e17\nangular_velocity_rad_s = -1e-13\n\
+            perturbation_amplitude = 0.5",
+        )
+        .validate()
+        .unwrap();
+        for (extra, key) in [
+            ("cloud_mass_g = 0.0", "cloud_mass_g = 0"),
+            (
+                "cloud_radius_cm = -5e16",
+                "cloud_radius_cm = -50000000000000000",
+            ),
+            (
+                "angular_velocity_rad_s = nan",
+                "angular_velocity_rad_s = NaN",
+            ),
+            ("perturbation_amplitude = 1.0", "perturbation_amplitude = 1"),
+        ] {
+            let err = bb(extra).validate().unwrap_err();
+            assert!(
+                err.starts_with(&format!("initial_conditions.{key}")),
+                "{extra}: {err}"
+            );
+        }
+        let err = ic("generator = \"boss_bodenheimer\"\nn_particles = 101")
+            .validate()
+            .unwrap_err();
+        assert!(
+            err.starts_with("initial_conditions.n_particles = 101")
+                && err.contains("must be even")
+                && err.contains("use 100 or 102"),
+            "{err}"
+        );
+        for key in [
+            "cloud_mass_g",
+            "cloud_radius_cm",
+            "angular_velocity_rad_s",
+            "perturbation_amplitude",
+        ] {
+            let err = ic(&format!(
+                "generator = \"evrard\"\nn_particles = 100\n{key} = 0.1"
+            ))
+            .validate()
+            .unwrap_err();
+            assert!(
+                err.contains(&format!(
+                    "{key} is only read with generator = \"boss_bodenheimer\""
+                )),
+                "{err}"
+            );
+        }
+    }
+
+    #[test]
+    fn total_mass_of_the_generators() {
+        let units = crate::units::UnitsParams::default().resolve().unwrap();
+        let m = |t: &str| ic(t).total_mass(&units);
+        assert_eq!(m("generator = \"evrard\"\nn_particles = 10"), Some(1.0));
+        assert_eq!(
+            m("generator = \"lattice\"\nn_particles = 8\ndensity = 2.0\nbox_size = [1.0, 2.0, 3.0]"),
+            Some(12.0)
+        );
+        assert_eq!(
+            m("generator = \"boss_bodenheimer\"\nn_particles = 10\ncloud_mass_g = 3.0"),
+            Some(3.0)
+        );
+        assert_eq!(m("generator = \"file\"\nfile = \"x.hdf5\""), None);
     }
 }

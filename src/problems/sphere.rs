@@ -56,7 +56,7 @@ const FCC_BASIS: [Vec3; 4] = [
 /// A uniformly random rotation matrix from three uniforms (Shoemake 1992):
 /// the unit quaternion (√(1−u₁) sin 2πu₂, √(1−u₁) cos 2πu₂, √u₁ sin 2πu₃,
 /// √u₁ cos 2πu₃).
-fn random_rotation(rng: &mut Rng) -> [Vec3; 3] {
+pub(super) fn random_rotation(rng: &mut Rng) -> [Vec3; 3] {
     let (u1, u2, u3) = (rng.uniform(), rng.uniform(), rng.uniform());
     let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
     let (x, y) = (a * (2.0 * PI * u2).sin(), a * (2.0 * PI * u2).cos());
@@ -81,7 +81,7 @@ fn random_rotation(rng: &mut Rng) -> [Vec3; 3] {
 }
 
 /// The fcc points p within `reach` of `c`, as offsets p − c.
-fn fcc_ball(c: Vec3, reach: f64) -> Vec<Vec3> {
+pub(super) fn fcc_ball(c: Vec3, reach: f64) -> Vec<Vec3> {
     let r2max = reach * reach;
     let lo = |d: usize| (c[d] - reach).floor() as i64 - 1;
     let hi = |d: usize| (c[d] + reach).ceil() as i64 + 1;

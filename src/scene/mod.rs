@@ -6,10 +6,14 @@
 //! all deny unknown keys. A physics section that is
 //! absent is off.
 
+mod jeans;
 mod locate;
 mod overrides;
 mod plan;
 
+pub use jeans::{
+    isothermal_phase, jeans_mass, resolvable_mass_factor, support_over_resolution, JeansCheck,
+};
 pub use locate::key_line;
 pub use overrides::{apply_override, parse_override};
 pub use plan::{resolve_plan, GravityPlan, HydroPlan, RunPlan, Stage};

@@ -8,8 +8,8 @@ use crate::gravity::GravityParams;
 use crate::hydro::force::ViscosityParams;
 use crate::io::{flatten_params, ParamValue};
 use crate::neighbours::SimBox;
-use crate::problems::Generator;
-use crate::units::Units;
+use crate::problems::{CloudCgs, Generator};
+use crate::units::{Units, UnitsParams};
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -173,11 +173,25 @@ fn located(loaded: &LoadedScene, msg: String) -> String {
     }
 }
 
+/// True when the run's units are chosen from the cloud of a
+/// `boss_bodenheimer` scene: length R, mass M, G = 1, because the scene
+/// has no `[units]` of its own.
+pub fn units_from_cloud(scene: &super::Scene) -> bool {
+    scene.initial_conditions.generator == Generator::BossBodenheimer
+        && scene.units == UnitsParams::default()
+}
+
 /// Validates a loaded scene and resolves every choice.
 pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
     let s = &loaded.scene;
     let loc = |m: String| located(&loaded, m);
-    let units = s.units.resolve().map_err(loc)?;
+    let units = if units_from_cloud(s) {
+        s.initial_conditions.validate().map_err(loc)?;
+        CloudCgs::of(&s.initial_conditions).units().resolve()
+    } else {
+        s.units.resolve()
+    }
+    .map_err(loc)?;
     s.initial_conditions.validate().map_err(loc)?;
     s.sph.validate().map_err(loc)?;
     s.output.validate().map_err(loc)?;
@@ -270,6 +284,21 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
     let mut resolved = s.clone();
     resolved.scene.name = Some(name.clone());
     resolved.sph.neighbours.n = Some(n);
+    // The cloud of boss_bodenheimer: its cgs keys with the defaults filled
+    // in (and the units chosen from it) go to /Parameters; the generator
+    // reads it in code units.
+    let cloud = (ic.generator == Generator::BossBodenheimer).then(|| {
+        let cgs = CloudCgs::of(ic);
+        let r = &mut resolved.initial_conditions;
+        r.cloud_mass_g = Some(cgs.mass_g);
+        r.cloud_radius_cm = Some(cgs.radius_cm);
+        r.angular_velocity_rad_s = Some(cgs.omega_rad_s);
+        r.perturbation_amplitude = Some(cgs.amplitude);
+        if units_from_cloud(s) {
+            resolved.units = cgs.units();
+        }
+        cgs.resolve(&units, hydro.as_ref().map(|h| &h.eos), ic.internal_energy)
+    });
     let table = toml::Table::try_from(&resolved).map_err(|e| format!("internal: {e}"))?;
     let params = flatten_params(&table);
     let mut pipeline = vec![];
@@ -297,6 +326,8 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
         pipeline.push(Stage::Gravity);
     }
     pipeline.push(Stage::Io);
+    let mut loaded = loaded;
+    loaded.scene.initial_conditions.cloud = cloud;
     Ok(RunPlan {
         name,
         units,
@@ -387,6 +418,16 @@ impl RunPlan {
             "units      length {:.6e} cm, mass {:.6e} g, time {:.6e} s, G = {:.6e}",
             u.length_cm, u.mass_g, u.time_s, u.g
         );
+        if units_from_cloud(&self.loaded.scene) {
+            let _ = writeln!(
+                s,
+                "           chosen from the cloud: length R, mass M, G = 1 (a [units] section \
+                 chooses others)"
+            );
+        }
+        if let Some(c) = self.cloud_lines() {
+            s.push_str(&c);
+        }
         let _ = writeln!(s, "ranks      {ranks} × {threads} thread(s)");
         let time = &self.loaded.scene.time;
         let steps = match time.max_dt {
@@ -448,6 +489,9 @@ impl RunPlan {
                 g.params.solver, g.g_const
             );
         }
+        if let Some(j) = super::JeansCheck::of(self) {
+            s.push_str(&j.describe(self));
+        }
         if self.has_forces() && time.end > 0.0 {
             let how = match (time.stepping, time.limiter) {
                 (crate::integrate::Stepping::Global, _) => {
@@ -493,7 +537,7 @@ impl RunPlan {
     /// The short header a run prints at its start.
     pub fn summary(&self, ranks: usize, threads: usize) -> String {
         let stages: Vec<&str> = self.pipeline.iter().map(|s| s.name()).collect();
-        format!(
+        let mut s = format!(
             "consph {}: N = {}, n = {:.2} ({}), {} rank(s) × {} thread(s)\n  pipeline: {}\n",
             self.name,
             self.n_particles,
@@ -502,7 +546,76 @@ impl RunPlan {
             ranks,
             threads,
             stages.join(" → ")
-        )
+        );
+        if units_from_cloud(&self.loaded.scene) {
+            let u = &self.units;
+            let _ = writeln!(
+                s,
+                "  units chosen from the cloud: length R = {:.6e} cm, mass M = {:.6e} g, \
+                 time {:.6e} s (G = 1)",
+                u.length_cm, u.mass_g, u.time_s
+            );
+        }
+        if let Some(j) = super::JeansCheck::of(self) {
+            for line in j.describe(self).lines() {
+                if let Some(w) = line.strip_prefix("warning") {
+                    let _ = writeln!(s, "  warning: {}", w.trim_start());
+                }
+            }
+        }
+        s
+    }
+
+    /// The `cloud` lines of `consph check` for a `boss_bodenheimer` scene:
+    /// M, R, ρ0, Ω, t_ff in code units and cgs, and the energy ratios
+    /// α = 5 c0² R / (2 G M) and β = Ω² R³ / (3 G M) when the equation of
+    /// state has an isothermal sound speed.
+    fn cloud_lines(&self) -> Option<String> {
+        let c = self.loaded.scene.initial_conditions.cloud?;
+        let u = &self.units;
+        let mut s = String::new();
+        let t_ff = c.free_fall_time(u.g);
+        let _ = writeln!(
+            s,
+            "cloud      M = {:.6} ({:.4e} g), R = {:.6} ({:.4e} cm), ρ0 = 3M/(4πR³) = {:.6} \
+             ({:.4e} g/cm³)",
+            c.mass,
+            c.mass * u.mass_g,
+            c.radius,
+            c.radius * u.length_cm,
+            c.density(),
+            c.density() * u.density_cgs()
+        );
+        let _ = writeln!(
+            s,
+            "           Ω = {:.6} ({:.4e} rad/s) about z, t_ff = √(3π/(32 G ρ0)) = {:.6} \
+             ({:.4e} s), Ω t_ff = {:.4}",
+            c.omega,
+            c.omega / u.time_s,
+            t_ff,
+            t_ff * u.time_s,
+            c.omega * t_ff
+        );
+        let c0 = self.hydro.as_ref().and_then(|h| match h.eos {
+            Eos::Isothermal { c0, .. } | Eos::Barotropic { c0, .. } | Eos::Piecewise { c0, .. } => {
+                Some(c0)
+            }
+            _ => None,
+        });
+        let alpha = c0.map_or(String::new(), |c0| {
+            format!(
+                ", α = E_th/|E_grav| = 5 c0² R/(2 G M) = {:.4}",
+                5.0 * c0 * c0 * c.radius / (2.0 * u.g * c.mass)
+            )
+        });
+        let _ = writeln!(
+            s,
+            "           m = 2 perturbation 1 + {} cos 2φ in the particle masses; \
+             β = E_rot/|E_grav| = Ω² R³/(3 G M) = {:.4}{alpha}",
+            c.amplitude,
+            c.omega * c.omega * c.radius.powi(3) / (3.0 * u.g * c.mass)
+        );
+        Some(s)
     }
 }
 
