@@ -16,7 +16,9 @@
 use super::output::{diagnostics_row, Work};
 use super::{global_bounding, InitialState, RunOptions};
 use crate::comm::Comm;
-use crate::diagnostics::{conserved, pou_stats_stored, Conserved, DiagnosticsCsv, PouStats, Timers};
+use crate::diagnostics::{
+    conserved, pou_stats_stored, Conserved, DiagnosticsCsv, PouStats, Timers,
+};
 use crate::domain::{
     balanced_split, build_groups, curve_key, migrate, sort_order, Group, Halo, KeySplit,
 };

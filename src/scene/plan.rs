@@ -62,7 +62,7 @@ impl Stage {
     /// What the stage does, for the pipeline listing.
     pub fn describe(self) -> &'static str {
         match self {
-            Stage::Drift => "x ← x + v dt, wrapped into a periodic box",
+            Stage::Drift => "to the next end of a step: x ← x + v_½ dt (wrapped in a periodic box); v, u, ρ, H predicted between kicks",
             Stage::Domain => {
                 "Hilbert keys, work-balanced key ranges, migration, key order, compact groups"
             }
@@ -80,7 +80,7 @@ impl Stage {
                 "octree with quadrupoles, essential trees from every rank, softened walk; \
                  a, φ and the acceleration step"
             }
-            Stage::Kick => "kick–drift–kick half kicks, the Courant step",
+            Stage::Kick => "half kicks at each particle's step ends; bins from the Courant, acceleration and energy criteria and the limiter",
             Stage::Io => "HDF5 snapshot and diagnostics.csv row",
         }
     }
