@@ -71,24 +71,25 @@ def test_check_reports_the_jeans_resolution():
     assert m_j, text
     assert float(m_j.group(2)) == pytest.approx(jeans_mass_cgs(), rel=1e-3)
     assert float(m_j.group(1)) == pytest.approx(jeans_mass_cgs() / M_G, rel=1e-3)
-    # M_res = 2 n_cs m = 1.1308 n m for Wendland C4, n = 85, m = M/50000.
+    # M_res = n m (issue 7's convention), n = 85, m = M/50000: 0.978 M_J,
+    # resolved at the scene's N.
     m_res = re.search(r"M_res = (\S+) = (\S+) g", text)
     assert m_res, text
-    want = 1.1308 * 85 * M_G / 50000
+    want = 85 * M_G / 50000
     assert float(m_res.group(2)) == pytest.approx(want, rel=1e-3)
-    # 1.105 M_J: warned, with the N that resolves it (n ∝ N^0.5, so
-    # N = 50000 (M_res/M_J)^2).
+    assert "≤ 1: the Jeans mass at ρ_crit is resolved" in out
+    assert not any(line.startswith("warning") for line in out.splitlines())
+    # 20000 particles (n = 64, the floor): warned, with the N that resolves
+    # it; above the floor n ∝ N^0.5, so N = 50000 (85 m_50k / M_J)^2.
+    out = check_output({"initial_conditions.n_particles": 20000})
     ratio = want / jeans_mass_cgs()
-    warning = re.search(r"warning\s+M_res / M_J = (\S+) > 1.*N ≥ (\d+) particles", text)
-    assert warning, text
-    assert float(warning.group(1)) == pytest.approx(ratio, abs=2e-3)
+    warning = re.search(r"warning\s+M_res / M_J = (\S+) > 1.*N ≥ (\d+) particles", out)
+    assert warning, out
+    assert float(warning.group(1)) == pytest.approx(64 * M_G / 20000 / jeans_mass_cgs(),
+                                                    abs=2e-3)
     n_needed = int(warning.group(2))
     assert n_needed % 2 == 0
     assert n_needed == pytest.approx(50000 * ratio ** 2, rel=1e-3)
-    # More particles than that: resolved, no warning.
-    out = check_output({"initial_conditions.n_particles": n_needed + 1000})
-    assert "≤ 1: the Jeans mass at ρ_crit is resolved" in out
-    assert not any(line.startswith("warning") for line in out.splitlines())
 
 
 def test_odd_particle_numbers_are_refused():

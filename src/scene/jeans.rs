@@ -16,9 +16,12 @@
 //! λ_J = (π c0² / (G ρ))^{1/2} (Bate & Burkert 1997, §2), with the
 //! isothermal sound speed c0 of the equation of state.
 //!
-//! The convention used here for the resolvable mass: consph's n counts the
-//! mass-weighted neighbours within the support H, as N_neigh does within
-//! 2h, but its Wendland kernels spread the same n over a smaller
+//! The resolvable mass is M_res = n m with the mean particle mass
+//! m = M/N: n counts the mass-weighted neighbours within the support H, so
+//! n m is the mass one particle's kernel holds. Bate & Burkert's 2 N_neigh m
+//! with N_neigh ≈ 50 is ≈ 100 m, the same as n m at the n ≈ 85–100 of a
+//! Wendland C4 collapse. A stricter convention is printed beside it for
+//! information: Wendland kernels spread n neighbours over a smaller
 //! resolution scale than the cubic spline. Dehnen & Aly (2012, MNRAS 425,
 //! 1068, Table 1) measure a kernel's resolution by h = 2σ, σ² = ∫ x² W d³x
 //! (the variance along one axis), and list H/h: 1.825742 (cubic spline),
@@ -27,13 +30,11 @@
 //!
 //!   n_cs = n [(H/h)_cs / (H/h)_K]³
 //!
-//! neighbours, and the check uses M_res = 2 n_cs m with the mean particle
-//! mass m = M/N: 2 n m with the cubic spline, as Bate & Burkert write it,
-//! and 1.131 n m with Wendland C4. It warns when M_res > M_J(ρ_crit) and
-//! gives the N that would resolve it: n may grow with N (Zhu et al. 2015
-//! scaling, clamps included), so it solves M_res(N) = 2 f n(N) M / N ≤ M_J
-//! for the smallest N, which exists when the exponent is below 1 or n is
-//! clamped by n_max.
+//! neighbours, and 2 n_cs m is 2 n m with the cubic spline and 1.131 n m
+//! with Wendland C4. The check warns when n m > M_J(ρ_crit) and gives the
+//! N that would resolve it: n may grow with N (Zhu et al. 2015 scaling,
+//! clamps included), so it solves n(N) M / N ≤ M_J for the smallest N,
+//! which exists when the exponent is below 1 or n is clamped by n_max.
 
 use super::RunPlan;
 use crate::eos::Eos;
@@ -89,9 +90,9 @@ pub struct JeansCheck {
     pub rho_crit: f64,
     /// The Jeans mass at `rho_crit`.
     pub m_jeans: f64,
-    /// The factor f of M_res = f n m.
+    /// The factor f of the stricter 2 n_cs m = f n m (information).
     pub factor: f64,
-    /// The mean particle mass M/N and M_res = f n m, when the total mass is
+    /// The mean particle mass M/N and M_res = n m, when the total mass is
     /// known before the run (not for IC files).
     pub masses: Option<(f64, f64)>,
     /// When M_res > M_J: the smallest N with M_res ≤ M_J and its n (None
@@ -112,12 +113,12 @@ impl JeansCheck {
         let total = scene.initial_conditions.total_mass(&plan.units);
         let masses = total.map(|m| {
             let m_part = m / plan.n_particles as f64;
-            (m_part, factor * plan.n_neighbours * m_part)
+            (m_part, plan.n_neighbours * m_part)
         });
         let needed = match (total, masses) {
             (Some(total), Some((_, m_res))) if m_res > m_jeans => {
                 let resolves = |n_total: u64| match scene.sph.neighbours.resolve(kernel, n_total) {
-                    Ok(n) => factor * n * total / n_total as f64 <= m_jeans,
+                    Ok(n) => n * total / n_total as f64 <= m_jeans,
                     Err(_) => false,
                 };
                 let pairs = scene.initial_conditions.generator == Generator::BossBodenheimer;
@@ -177,9 +178,9 @@ impl JeansCheck {
         );
         let _ = writeln!(
             s,
-            "           resolvable mass M_res = 2 n_cs m = {:.4} n m, n_cs = n ({cs:.4}/{k:.4})³ \
-             = {:.2}: the cubic-spline neighbours of the {} kernel's resolution h = 2σ \
-             (Dehnen & Aly 2012, Table 1)",
+            "           resolvable mass M_res = n m; stricter, 2 n_cs m = {:.4} n m with \
+             n_cs = n ({cs:.4}/{k:.4})³ = {:.2}, the cubic-spline neighbours of the {} \
+             kernel's resolution h = 2σ (Dehnen & Aly 2012, Table 1)",
             self.factor,
             0.5 * self.factor * plan.n_neighbours,
             kernel.name()
@@ -354,22 +355,26 @@ mod tests {
         assert!((j.m_jeans * p.units.mass_g / 3.459e30 - 1.0).abs() < 1e-3);
         let (m, m_res) = j.masses.unwrap();
         assert!((m - 1.0 / 50000.0).abs() < 1e-15);
+        assert!((m_res / (85.0 * m) - 1.0).abs() < 1e-12);
+        // n m = 0.978 M_J: resolved at the scene's N.
+        assert_eq!(j.needed, None);
         assert!(
-            (m_res / (resolvable_mass_factor(KernelKind::WendlandC4) * 85.0 * m) - 1.0).abs()
-                < 1e-12
+            j.describe(&p).contains("M_res / M_J = 0.978 ≤ 1"),
+            "{}",
+            j.describe(&p)
         );
-        // 1.105 M_J with n ∝ N^0.5: N = 50000 · 1.105² = 61096 resolves it.
+        // 20000 particles: n = 64 (the floor), n m = 1.84 M_J; with n ∝ N^0.5
+        // above the floor, N = 50000 (n m / M_J at 50000)² resolves it.
+        let p = plan(&["initial_conditions.n_particles=20000"]);
+        let j = JeansCheck::of(&p).unwrap();
         let (n_total, n) = j.needed.unwrap().unwrap();
         assert_eq!(n_total % 2, 0);
-        assert!((n_total as f64 / (50000.0 * (m_res / j.m_jeans).powi(2)) - 1.0).abs() < 1e-4);
+        let at_ref = 85.0 / 50000.0 / j.m_jeans;
+        assert!((n_total as f64 / (50000.0 * at_ref.powi(2)) - 1.0).abs() < 1e-4);
         assert!((n - 85.0 * (n_total as f64 / 50000.0).sqrt()).abs() < 1e-9);
         let text = j.describe(&p);
-        assert!(
-            text.contains("warning    M_res / M_J = 1.105 > 1"),
-            "{text}"
-        );
+        assert!(text.contains("warning    M_res / M_J = "), "{text}");
         assert!(text.contains(&format!("N ≥ {n_total} particles")), "{text}");
-        // Enough particles: no warning, resolved.
         let p = plan(&[&format!("initial_conditions.n_particles={}", n_total + 2)]);
         let j = JeansCheck::of(&p).unwrap();
         assert_eq!(j.needed, None);
@@ -396,12 +401,17 @@ mod tests {
 
     #[test]
     fn exponent_one_has_no_resolving_n() {
-        let p = plan(&["sph.neighbours.exponent=1.0"]);
+        // n = 100 N/50000: n m = 2e-3 > M_J = 1.74e-3 whatever N.
+        let p = plan(&["sph.neighbours.exponent=1.0", "sph.neighbours.n_ref=100.0"]);
         let j = JeansCheck::of(&p).unwrap();
         assert_eq!(j.needed, Some(None));
         assert!(j.describe(&p).contains("lower sph.neighbours.exponent"));
         // A clamp lets N win again.
-        let p = plan(&["sph.neighbours.exponent=1.0", "sph.neighbours.n_max=100.0"]);
+        let p = plan(&[
+            "sph.neighbours.exponent=1.0",
+            "sph.neighbours.n_ref=100.0",
+            "sph.neighbours.n_max=100.0",
+        ]);
         assert!(matches!(JeansCheck::of(&p).unwrap().needed, Some(Some(_))));
     }
 }
