@@ -133,3 +133,34 @@ def test_sedov_two_ranks_match_one_with_the_limiter(tmp_path):
                                fields) == []
     with h5py.File(two / "snapshot_0001.hdf5") as f:
         assert np.all(np.isfinite(f["PartType0/InternalEnergy"][...]))
+
+
+def test_peak_density_marks_write_synchronised_snapshots_and_stop(tmp_path):
+    """A small rotating collapse: a snapshot when the peak density first
+    passes each mark, with every particle synchronised there, and the end
+    of the run, with a snapshot, once it passes the stop density."""
+    scene = ROOT / "problems" / "boss_bodenheimer.toml"
+    unit = 1.989e33 / 5e16 ** 3  # the scene's density unit, g/cm^3
+    marks, stop = [1e-16, 3e-16], 1e-15
+    ct.run(scene, tmp_path, {"initial_conditions.n_particles": 4000,
+                             "output.snapshot_densities_g_cm3": marks,
+                             "time.stop_density_g_cm3": stop}, timeout=300)
+    rows = ct.read_diagnostics(tmp_path)
+    times = {}
+    for path in ct.snapshot_paths(tmp_path):
+        with h5py.File(path) as f:
+            times[float(f["Header"].attrs["Time"])] = float(f["PartType0/Density"][...].max())
+    t_end = rows[-1]["time"]
+    assert rows[-1]["rho_max"] * unit >= stop and t_end < 1.666
+    assert rows[-1]["n_active"] == rows[-1]["n_particles"]
+    assert max(times) == pytest.approx(t_end, rel=1e-12)
+    by_time = {r["time"]: r for r in rows}
+    for mark in marks:
+        first = next(r for r in rows if r["rho_max"] * unit >= mark)
+        # The snapshot of the mark: the first one written after the crossing,
+        # at a step where every particle ended its step.
+        t = min(t for t in times if t >= first["time"])
+        assert times[t] * unit >= mark
+        row = by_time[min(by_time, key=lambda x: abs(x - t))]
+        assert row["n_active"] == row["n_particles"]
+        assert t - first["time"] <= 0.02, (t, first["time"])

@@ -206,10 +206,11 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         let mut summary = self.report(&mut csv, 0.0, &c, Some(0), t_step, traffic)?;
         let mut snapshot = 1;
         let bar = self.run_bar();
+        let mut marks = DensityMarks::of(self.plan);
         loop {
             let stop = output.next_snapshot_after(self.time).min(time.end);
             self.rebalance_after_block();
-            if !self.begin_block(stop) {
+            if marks.stop || !self.begin_block(stop) {
                 break;
             }
             loop {
@@ -223,7 +224,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
                 c = self.compute(&mut traffic)?;
                 let t = Instant::now();
                 self.close_kicks();
-                let end = self.clock.at_block_end();
+                let end = self.clock.at_block_end() || self.synchronised();
                 if !end {
                     self.next_steps();
                 }
@@ -232,10 +233,24 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
                 if self.comm.all_ok(r.clone()).is_err() {
                     return Err(self.emergency(r));
                 }
-                let at_output = end && self.time >= stop * (1.0 - 1e-12);
+                let at_output = end && (self.time >= stop * (1.0 - 1e-12) || marks.due);
                 let index = at_output.then_some(snapshot);
                 summary = self.report(&mut csv, dt, &c, index, t_step, traffic)?;
                 snapshot += at_output as usize;
+                marks.due &= !at_output;
+                // A peak density passed: a snapshot, and perhaps the end,
+                // where the particles are synchronised.
+                if marks.pass(summary.conserved.rho_max) {
+                    if end {
+                        if !at_output {
+                            self.write_snapshot(snapshot)?;
+                            snapshot += 1;
+                        }
+                    } else {
+                        marks.due = true;
+                        self.synchronise();
+                    }
+                }
                 bar.set_position((1000.0 * self.time / time.end).round() as u64);
                 bar.set_message(format!(
                     "step {} t = {:.4e} dt = {dt:.3e}",
@@ -245,6 +260,13 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
                     break;
                 }
             }
+        }
+        if marks.stop && self.comm.is_root() && self.opts.verbose {
+            eprintln!(
+                "peak density {:.4e} g/cm³ passed time.stop_density_g_cm3 at t = {:.6e}",
+                summary.conserved.rho_max * self.plan.units.density_cgs(),
+                self.time
+            );
         }
         bar.finish_and_clear();
         self.flush_timers();
@@ -384,10 +406,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
                 .sum_u64(self.comm.bytes_sent() - traffic.bytes_before),
         };
         if let Some(index) = snapshot {
-            let t = Instant::now();
-            self.make_out_dir()?;
-            self.snapshot(index)?;
-            self.timers.add("io", t.elapsed().as_secs_f64());
+            self.write_snapshot(index)?;
         }
         let every = self.plan.loaded.scene.output.diagnostics_every;
         if self.step.is_multiple_of(every) {
@@ -428,6 +447,15 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             steps: self.step,
             timers: Timers::default(),
         })
+    }
+
+    /// Snapshot `index` into the output folder, timed as `io`.
+    fn write_snapshot(&mut self, index: usize) -> Result<(), String> {
+        let t = Instant::now();
+        self.make_out_dir()?;
+        self.snapshot(index)?;
+        self.timers.add("io", t.elapsed().as_secs_f64());
+        Ok(())
     }
 
     /// This rank's particles, out of the store (without a copy when there
@@ -768,6 +796,51 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             eprintln!("wrote {}", path.display());
         }
         Ok(())
+    }
+}
+
+/// The peak densities a run watches (code units): those whose first
+/// crossing writes a snapshot, and the one that ends the run.
+struct DensityMarks {
+    /// Not yet passed, ascending.
+    snapshots: Vec<f64>,
+    end: Option<f64>,
+    /// A snapshot is due at the next synchronised step.
+    due: bool,
+    /// The run ends at the next synchronised step.
+    stop: bool,
+}
+
+impl DensityMarks {
+    fn of(plan: &RunPlan) -> DensityMarks {
+        let scene = &plan.loaded.scene;
+        let unit = plan.units.density_cgs();
+        let mut snapshots: Vec<f64> = scene
+            .output
+            .snapshot_densities_g_cm3
+            .iter()
+            .map(|d| d / unit)
+            .collect();
+        snapshots.sort_by(f64::total_cmp);
+        DensityMarks {
+            snapshots,
+            end: scene.time.stop_density_g_cm3.map(|d| d / unit),
+            due: false,
+            stop: false,
+        }
+    }
+
+    /// True when `rho_max` passed a mark not passed before (each one
+    /// once; several at once count as one).
+    fn pass(&mut self, rho_max: f64) -> bool {
+        let before = self.snapshots.len();
+        self.snapshots.retain(|&d| rho_max < d);
+        let mut passed = self.snapshots.len() < before;
+        if !self.stop && self.end.is_some_and(|d| rho_max >= d) {
+            self.stop = true;
+            passed = true;
+        }
+        passed
     }
 }
 

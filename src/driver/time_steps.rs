@@ -159,27 +159,37 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
                 continue;
             }
             woken += 1;
-            // Undo the part of the opening kick beyond the new step, and
-            // of the drift it caused.
-            let cut = 0.5 * (p.tick_end[i] - end) as f64 * dt_tick;
-            let elapsed = (tick - p.tick_begin[i]) as f64 * dt_tick;
-            let a = p.acc[i];
-            for d in 0..3 {
-                p.vel_half[i][d] -= a[d] * cut;
-                p.pos[i][d] -= a[d] * cut * elapsed;
-                if self.sim_box.periodic {
-                    p.pos[i][d] = wrap_into_box(p.pos[i][d], self.sim_box.size[d]);
-                }
-            }
-            p.u_half[i] -= p.du_dt[i] * cut;
-            p.time_bin[i] = bin;
-            p.tick_end[i] = end;
-            // The prediction at this time, with the new midpoint.
-            let since_mid =
-                0.5 * (2 * tick) as f64 * dt_tick - 0.5 * (p.tick_begin[i] + end) as f64 * dt_tick;
-            p.vel[i] = [0, 1, 2].map(|d| p.vel_half[i][d] + a[d] * since_mid);
+            cut_step(p, i, end, bin, tick, dt_tick, &self.sim_box);
         }
         self.woken = woken;
+    }
+
+    /// Ends every particle's step at the next end of the finest step in
+    /// use (the steps are cut short as the limiter's waking cuts them), so
+    /// that all are synchronised there: for a snapshot at a peak density,
+    /// or the end of the run.
+    pub(super) fn synchronise(&mut self) {
+        let own = self.halo.local.clone();
+        let p = &self.parts;
+        let finest = own.clone().map(|i| p.time_bin[i] as u64).max().unwrap_or(0);
+        let finest = self.comm.max_u64(finest) as u8;
+        let (tick, dt_tick) = (self.clock.tick, self.clock.dt_tick());
+        let target = woken_end(tick, finest).min(TICKS);
+        let p = &mut self.parts;
+        for i in own {
+            if p.tick_end[i] > target {
+                cut_step(p, i, target, finest, tick, dt_tick, &self.sim_box);
+            }
+        }
+    }
+
+    /// True when every particle of every rank ended its step in the last
+    /// computation.
+    pub(super) fn synchronised(&self) -> bool {
+        let all = self
+            .comm
+            .sum_u64s(&[self.n_active, self.halo.local.len() as u64]);
+        all[0] == all[1]
     }
 
     /// The opening kicks of the particles that begin a step at this tick.
@@ -291,6 +301,38 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
         let active = all.pop().unwrap_or(0);
         (all, active)
     }
+}
+
+/// Cuts particle i's step short to end at tick `end` in bin `bin`, at
+/// tick `tick`: the part of its opening kick beyond the new step is taken
+/// back, with the drift that part caused since the step began, and v is
+/// predicted anew (Durier & Dalla Vecchia 2012, §3).
+fn cut_step(
+    p: &mut crate::particles::Particles,
+    i: usize,
+    end: u64,
+    bin: u8,
+    tick: u64,
+    dt_tick: f64,
+    sim_box: &crate::neighbours::SimBox,
+) {
+    let cut = 0.5 * (p.tick_end[i] - end) as f64 * dt_tick;
+    let elapsed = (tick - p.tick_begin[i]) as f64 * dt_tick;
+    let a = p.acc[i];
+    for d in 0..3 {
+        p.vel_half[i][d] -= a[d] * cut;
+        p.pos[i][d] -= a[d] * cut * elapsed;
+        if sim_box.periodic {
+            p.pos[i][d] = wrap_into_box(p.pos[i][d], sim_box.size[d]);
+        }
+    }
+    p.u_half[i] -= p.du_dt[i] * cut;
+    p.time_bin[i] = bin;
+    p.tick_end[i] = end;
+    // The prediction at this time, with the new midpoint.
+    let since_mid =
+        0.5 * (2 * tick) as f64 * dt_tick - 0.5 * (p.tick_begin[i] + end) as f64 * dt_tick;
+    p.vel[i] = [0, 1, 2].map(|d| p.vel_half[i][d] + a[d] * since_mid);
 }
 
 /// v_{½} = v + a `half`, u_{½} = u + (du/dt) `half`.

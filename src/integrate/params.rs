@@ -35,6 +35,10 @@ pub struct TimeParams {
     /// The limiter's factor (default 4, two bins).
     #[serde(default = "default_limiter_factor")]
     pub limiter_factor: f64,
+    /// End the run, with a snapshot, once the peak density passes this
+    /// (g/cm³; none by default): a collapse's end condition.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stop_density_g_cm3: Option<f64>,
 }
 
 /// How steps are shared.
@@ -69,6 +73,7 @@ impl Default for TimeParams {
             stepping: Stepping::default(),
             limiter: default_limiter(),
             limiter_factor: default_limiter_factor(),
+            stop_density_g_cm3: None,
         }
     }
 }
@@ -88,6 +93,13 @@ impl TimeParams {
                  times a neighbour's; 4 is the default)",
                 self.limiter_factor
             ));
+        }
+        if let Some(d) = self.stop_density_g_cm3 {
+            if !(d.is_finite() && d > 0.0) {
+                return Err(format!(
+                    "time.stop_density_g_cm3 = {d}: must be a positive density (g/cm³)"
+                ));
+            }
         }
         if !(self.end.is_finite() && self.end >= 0.0) {
             return Err(format!(

@@ -16,6 +16,10 @@ pub struct OutputParams {
     /// A snapshot every this much time (code units), besides those.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub snapshot_every: Option<f64>,
+    /// Peak densities (g/cm³) whose first crossing writes a snapshot: the
+    /// particles are synchronised at the next end of the finest step.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub snapshot_densities_g_cm3: Vec<f64>,
 }
 
 fn default_every() -> u64 {
@@ -28,6 +32,7 @@ impl Default for OutputParams {
             diagnostics_every: default_every(),
             snapshot_times: Vec::new(),
             snapshot_every: None,
+            snapshot_densities_g_cm3: Vec::new(),
         }
     }
 }
@@ -37,6 +42,16 @@ impl OutputParams {
     pub fn validate(&self) -> Result<(), String> {
         if self.diagnostics_every == 0 {
             return Err("output.diagnostics_every = 0: must be ≥ 1 (steps)".into());
+        }
+        if let Some(d) = self
+            .snapshot_densities_g_cm3
+            .iter()
+            .find(|d| !(d.is_finite() && **d > 0.0))
+        {
+            return Err(format!(
+                "output.snapshot_densities_g_cm3 contains {d}: densities must be positive \
+                 (g/cm³)"
+            ));
         }
         if let Some(t) = self
             .snapshot_times
