@@ -485,9 +485,7 @@ def _plot_map(sigma, extent, title, labels, path, column_unit):
     ax.set_xlabel(labels[0])
     ax.set_ylabel(labels[1])
     ax.set_title(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def plot_snapshot(snap: dict, out: Path, pixels: int = 128) -> list[Path]:
@@ -527,10 +525,7 @@ def plot_diagnostics(directory, out: Path, t_ff: float, density_unit: float) -> 
         ax.set_xlabel("t / t_ff")
         ax.set_ylabel(r"$\rho_{max}$ [g cm$^{-3}$]")
         ax.set_title("peak density")
-        fig.tight_layout()
-        paths.append(out / "peak_density.png")
-        fig.savefig(paths[-1], dpi=110)
-        plt.close(fig)
+        paths.append(_save(fig, out / "peak_density.png"))
 
     std, mean = _column(rows, "m0_std"), _column(rows, "m0_mean")
     if std is not None and mean is not None:
@@ -541,10 +536,7 @@ def plot_diagnostics(directory, out: Path, t_ff: float, density_unit: float) -> 
         a2.set_ylabel(r"mean $M_0$")
         a2.set_xlabel("t / t_ff")
         a1.set_title("partition of unity")
-        fig.tight_layout()
-        paths.append(out / "partition_of_unity.png")
-        fig.savefig(paths[-1], dpi=110)
-        plt.close(fig)
+        paths.append(_save(fig, out / "partition_of_unity.png"))
 
     sync = ct.synchronised_rows(rows)
     ts = _column(sync, "time") / t_ff
@@ -563,11 +555,17 @@ def plot_diagnostics(directory, out: Path, t_ff: float, density_unit: float) -> 
         a2.semilogy(t[1:], np.maximum(d[1:], 1e-17))
     a2.set_ylabel(r"$|\Delta L_z / L_z|$")
     a2.set_xlabel("t / t_ff")
-    fig.tight_layout()
-    paths.append(out / "energies.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(_save(fig, out / "energies.png"))
     return paths
+
+
+def _save(fig, path):
+    """Writes *fig* to *path* (PNG) and closes it; returns *path*."""
+    import matplotlib.pyplot as plt
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 # -- command line ------------------------------------------------------------------------------

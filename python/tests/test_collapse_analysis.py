@@ -6,51 +6,22 @@ Snapshots are written as in test_gravity_analysis.py (shuffled rows,
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import subprocess
 import sys
 
-import h5py
 import numpy as np
 import pytest
 
 import analyse_collapse as ac
 import consph_tools as ct
+from synthetic import write_diagnostics, write_snapshot
 
 SCRIPT = ct.REPO / "scripts" / "analyse_collapse.py"
 
 
-# -- synthetic data (as in test_gravity_analysis.py) --------------------------------
-
-def write_snapshot(path, time, pos, mass, seed=0, **fields):
-    """A snapshot-layout file; the rows are written in a shuffled order."""
-    n = len(pos)
-    order = np.random.default_rng(seed).permutation(n)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with h5py.File(path, "w") as f:
-        f.create_group("Header").attrs["Time"] = float(time)
-        g = f.create_group("PartType0")
-        g["Coordinates"] = np.asarray(pos, dtype=float)[order]
-        g["Masses"] = np.broadcast_to(np.asarray(mass, dtype=float), (n,))[order]
-        g["ParticleIDs"] = np.arange(1, n + 1, dtype=np.uint64)[order]
-        for name, value in fields.items():
-            g[name] = np.asarray(value)[order]
-    return path
-
-
-def write_diagnostics(out, columns: dict):
-    """diagnostics.csv from equal-length arrays (step added)."""
-    n = len(next(iter(columns.values())))
-    columns = {"step": np.arange(n), **columns}
-    out.mkdir(parents=True, exist_ok=True)
-    with open(out / "diagnostics.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(list(columns))
-        for i in range(n):
-            w.writerow([repr(float(columns[k][i])) for k in columns])
-
+# -- synthetic data (writers in synthetic.py) -------------------------------------
 
 def snap_dict(pos, mass, rho, H, time=0.0):
     """An in-memory snapshot in the layout of ac.load_snapshot (code units)."""

@@ -11,11 +11,11 @@ import math
 import subprocess
 import sys
 
-import h5py
 import numpy as np
 import pytest
 
 import consph_tools as ct
+from synthetic import write_diagnostics, write_snapshot
 import gravity_accuracy as ga
 import gravity_reference as gr
 import validate_gravity as vg
@@ -24,35 +24,6 @@ SCRIPTS = ct.REPO / "scripts"
 
 
 # -- synthetic data --------------------------------------------------------------
-
-def write_snapshot(path, time, pos, mass, ids=None, seed=0, **fields):
-    """A snapshot-layout file; the rows are written in a shuffled order."""
-    n = len(pos)
-    ids = np.arange(1, n + 1, dtype=np.uint64) if ids is None else np.asarray(ids, np.uint64)
-    order = np.random.default_rng(seed).permutation(n)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with h5py.File(path, "w") as f:
-        f.create_group("Header").attrs["Time"] = float(time)
-        g = f.create_group("PartType0")
-        g["Coordinates"] = np.asarray(pos, dtype=float)[order]
-        g["Masses"] = np.broadcast_to(np.asarray(mass, dtype=float), (n,))[order]
-        g["ParticleIDs"] = ids[order]
-        for name, value in fields.items():
-            g[name] = np.asarray(value)[order]
-    return path
-
-
-def write_diagnostics(out, columns: dict):
-    """diagnostics.csv from equal-length arrays (step added when absent)."""
-    n = len(next(iter(columns.values())))
-    columns = {"step": np.arange(n), **columns}
-    out.mkdir(parents=True, exist_ok=True)
-    with open(out / "diagnostics.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(list(columns))
-        for i in range(n):
-            w.writerow([repr(float(columns[k][i])) for k in columns])
-
 
 def directions(n, rng):
     u = 2 * rng.random(n) - 1

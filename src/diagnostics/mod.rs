@@ -8,5 +8,5 @@ mod timers;
 
 pub use conserved::{conserved, Conserved};
 pub use csv::DiagnosticsCsv;
-pub use pou_stats::{pou_stats, pou_stats_stored, PouStats};
+pub use pou_stats::{pou_stats, PouStats};
 pub use timers::Timers;

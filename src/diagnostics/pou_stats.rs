@@ -4,7 +4,6 @@
 //! ranks.
 
 use crate::comm::Comm;
-use crate::hydro::partition_of_unity::Moments;
 use crate::particles::Particles;
 use std::ops::Range;
 
@@ -52,19 +51,12 @@ impl PouStats {
     }
 }
 
-/// Reduces the moments of every rank's particles. σ takes two passes (mean
-/// first, then squared deviations), which keeps it accurate when it is
-/// small: σ(M0) reaches 1e-5 and below on ordered sets.
-pub fn pou_stats(comm: &Comm, moments: &[Moments]) -> PouStats {
-    reduce(comm, moments.len(), |i| {
-        let m = &moments[i];
-        [m.m0, m.m1, m.grad, m.min_sep]
-    })
-}
-
-/// [`pou_stats`] of the moments stored with the particles `own` of `p`
-/// (each particle's of its last step, with individual time steps).
-pub fn pou_stats_stored(comm: &Comm, p: &Particles, own: Range<usize>) -> PouStats {
+/// The statistics over the particles `own` of `p` on every rank, each
+/// with the moments stored with it (of its last step, with individual
+/// time steps). σ takes two passes (mean first, then squared deviations),
+/// which keeps it accurate when it is small: σ(M0) reaches 1e-5 and below
+/// on ordered sets.
+pub fn pou_stats(comm: &Comm, p: &Particles, own: Range<usize>) -> PouStats {
     let s = own.start;
     reduce(comm, own.len(), |k| {
         let i = s + k;

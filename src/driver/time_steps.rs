@@ -61,7 +61,7 @@ impl Clock {
 
     /// True at the end of the block, where every particle is synchronised.
     pub fn at_block_end(&self) -> bool {
-        self.tick == TICKS || self.len == 0.0
+        self.tick == TICKS
     }
 }
 
@@ -225,9 +225,7 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
                 }
                 p.pos[i][d] = x;
             }
-            // t − t_mid, exact in ticks (halves are exact in binary).
-            let since_mid = 0.5 * (2 * next) as f64 * dt_tick
-                - 0.5 * (p.tick_begin[i] + p.tick_end[i]) as f64 * dt_tick;
+            let since_mid = since_mid(&p, i, next, dt_tick);
             let a = p.acc[i];
             p.vel[i] = [0, 1, 2].map(|d| vh[d] + a[d] * since_mid);
             p.u[i] = p.u_half[i] + p.du_dt[i] * since_mid;
@@ -330,9 +328,14 @@ fn cut_step(
     p.time_bin[i] = bin;
     p.tick_end[i] = end;
     // The prediction at this time, with the new midpoint.
-    let since_mid =
-        0.5 * (2 * tick) as f64 * dt_tick - 0.5 * (p.tick_begin[i] + end) as f64 * dt_tick;
+    let since_mid = since_mid(p, i, tick, dt_tick);
     p.vel[i] = [0, 1, 2].map(|d| p.vel_half[i][d] + a[d] * since_mid);
+}
+
+/// t − t_mid of particle i at tick `tick`, t_mid the middle of its step;
+/// exact in ticks (halves are exact in binary).
+fn since_mid(p: &crate::particles::Particles, i: usize, tick: u64, dt_tick: f64) -> f64 {
+    0.5 * (2 * tick) as f64 * dt_tick - 0.5 * (p.tick_begin[i] + p.tick_end[i]) as f64 * dt_tick
 }
 
 /// v_{½} = v + a `half`, u_{½} = u + (du/dt) `half`.

@@ -182,21 +182,28 @@ pub fn cos_2phi(x: Vec3) -> f64 {
     }
 }
 
+/// Refuses an `n_particles` the point-symmetric pairs cannot make: odd,
+/// or fewer than 2.
+pub fn check_pair_count(n: usize) -> Result<(), String> {
+    if n >= 2 && n.is_multiple_of(2) {
+        return Ok(());
+    }
+    let hint = if n < 2 {
+        "use at least 2".to_string()
+    } else {
+        format!("use {} or {}", n - 1, n + 1)
+    };
+    Err(format!(
+        "initial_conditions.n_particles = {n}: generator = \"boss_bodenheimer\" places \
+         point-symmetric pairs (x and −x), so n_particles must be even and at least 2; \
+         {hint}"
+    ))
+}
+
 /// The `n` particles of the cloud (`n` even), seeded, as described in the
 /// module docs.
 pub fn boss_bodenheimer(n: usize, seed: u64, cloud: &Cloud) -> Result<CloudParticles, String> {
-    if n < 2 || n % 2 == 1 {
-        let hint = if n < 2 {
-            "use at least 2".to_string()
-        } else {
-            format!("use {} or {}", n - 1, n + 1)
-        };
-        return Err(format!(
-            "initial_conditions.n_particles = {n}: generator = \"boss_bodenheimer\" places \
-             point-symmetric pairs (x and −x), so n_particles must be even and at least 2; \
-             {hint}"
-        ));
-    }
+    check_pair_count(n)?;
     let neg = |v: Vec3| [-v[0], -v[1], -v[2]];
     let mut pos = Vec::with_capacity(n);
     let mut vel = Vec::with_capacity(n);

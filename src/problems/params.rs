@@ -1,6 +1,6 @@
 //! `[initial_conditions]` of a scene.
 
-use super::boss_bodenheimer::{Cloud, CloudCgs};
+use super::boss_bodenheimer::{check_pair_count, Cloud, CloudCgs};
 use crate::math::Vec3;
 use crate::units::Units;
 use serde::{Deserialize, Serialize};
@@ -332,19 +332,7 @@ impl IcParams {
                 )?;
             }
             Generator::BossBodenheimer => {
-                let n = self.n_particles.expect("checked above");
-                if n < 2 || n % 2 == 1 {
-                    let hint = if n < 2 {
-                        "use at least 2".to_string()
-                    } else {
-                        format!("use {} or {}", n - 1, n + 1)
-                    };
-                    return Err(format!(
-                        "initial_conditions.n_particles = {n}: generator = \"boss_bodenheimer\" \
-                         places point-symmetric pairs (x and −x), so n_particles must be even; \
-                         {hint}"
-                    ));
-                }
+                check_pair_count(self.n_particles.expect("checked above") as usize)?;
                 let bad = |key: &str, x: f64, what: &str| -> Result<(), String> {
                     Err(format!(
                         "initial_conditions.{key} = {x}: {what} (generator = \"boss_bodenheimer\")"
