@@ -203,6 +203,41 @@ def differing_fields(snapshot_a, snapshot_b, fields) -> list[str]:
 
 
 
+def hdf5_differences(path_a, path_b) -> list[str]:
+    """Every dataset and attribute (of the root, groups and datasets) that
+    is not identical, bit for bit, between two HDF5 files, or present in
+    one only; empty when the files hold the same data."""
+    import h5py
+
+    def contents(f) -> dict:
+        found = {("attr", "/", k): v for k, v in f.attrs.items()}
+
+        def visit(name, obj):
+            for k, v in obj.attrs.items():
+                found[("attr", name, k)] = v
+            if isinstance(obj, h5py.Dataset):
+                found[("data", name, "")] = obj[()]
+        f.visititems(visit)
+        return found
+
+    with h5py.File(path_a, "r") as a, h5py.File(path_b, "r") as b:
+        ca, cb = contents(a), contents(b)
+    out = []
+    for key in sorted(set(ca) | set(cb)):
+        what = f"{key[0]} {key[1]}" + (f" {key[2]}" if key[2] else "")
+        if key not in ca or key not in cb:
+            out.append(f"{what}: only in {'b' if key not in ca else 'a'}")
+        elif not _same_bits(ca[key], cb[key]):
+            out.append(f"{what}: differs")
+    return out
+
+
+def _same_bits(x, y) -> bool:
+    """Same type, shape and bytes (NaNs compare by their bits)."""
+    x, y = np.asarray(x), np.asarray(y)
+    return x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes()
+
+
 # -- Helpers for the gravity scripts (gravity_accuracy.py, validate_gravity.py)
 # and their tests.
 

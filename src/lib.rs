@@ -24,5 +24,6 @@ pub mod particles;
 pub mod problems;
 pub mod progress;
 pub mod scene;
+pub mod signals;
 pub mod simd;
 pub mod units;

@@ -3,7 +3,7 @@
 
 use clap::{Args, Parser, Subcommand};
 use consph::comm::Comm;
-use consph::driver::{run, RunOptions};
+use consph::driver::{restart_plan, run, RestartArgs, RunOptions};
 use consph::scene::{load_scene, resolve_plan};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -21,13 +21,28 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scene.
+    /// Run a scene, or go on from a checkpoint (--restart DIR).
     Run {
-        #[command(flatten)]
-        scene: SceneArgs,
+        /// The scene file (TOML). With --restart: a scene to go on with,
+        /// which must resolve to the checkpoint's parameters (default: the
+        /// checkpoint's own scene).
+        #[arg(required_unless_present = "restart")]
+        scene: Option<PathBuf>,
+        /// Override a key: --set section.key=value (a TOML value, or a
+        /// plain string).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
         /// Output folder (default output/<scene name>).
-        #[arg(long)]
+        #[arg(long, conflicts_with = "restart")]
         out: Option<PathBuf>,
+        /// Go on from the checkpoint in this output folder (checkpoint/checkpoint.h5),
+        /// writing into it.
+        #[arg(long, value_name = "DIR")]
+        restart: Option<PathBuf>,
+        /// With --restart: go on even when the scene's parameters differ
+        /// from the checkpoint's.
+        #[arg(long, requires = "restart")]
+        force: bool,
         /// Print nothing but errors.
         #[arg(long, short)]
         quiet: bool,
@@ -103,9 +118,31 @@ fn execute(cli: Cli, comm: &Comm) -> Result<(), String> {
         .build_global()
         .map_err(|e| format!("cannot start {threads} threads: {e}"))?;
     match cli.command {
-        Command::Run { scene, out, quiet } => {
-            let plan = resolve_plan(load_scene(&scene.scene, &scene.sets)?)?;
-            let out_dir = out.unwrap_or_else(|| PathBuf::from("output").join(&plan.name));
+        Command::Run {
+            scene,
+            sets,
+            out,
+            restart,
+            force,
+            quiet,
+        } => {
+            let (plan, resume, out_dir) = match &restart {
+                Some(dir) => {
+                    let args = RestartArgs {
+                        scene: scene.as_deref(),
+                        sets: &sets,
+                        force,
+                    };
+                    let (plan, cp) = restart_plan(comm, dir, &args)?;
+                    (plan, Some(cp), dir.clone())
+                }
+                None => {
+                    let scene = scene.expect("clap requires a scene without --restart");
+                    let plan = resolve_plan(load_scene(&scene, &sets)?)?;
+                    let out_dir = out.unwrap_or_else(|| PathBuf::from("output").join(&plan.name));
+                    (plan, None, out_dir)
+                }
+            };
             if comm.is_root() && !quiet {
                 eprint!("{}", plan.summary(comm.size(), threads));
             }
@@ -113,7 +150,8 @@ fn execute(cli: Cli, comm: &Comm) -> Result<(), String> {
                 out_dir,
                 verbose: !quiet && comm.is_root(),
             };
-            let summary = run(&plan, comm, &opts)?;
+            consph::signals::catch_stop_signals();
+            let summary = run(&plan, comm, &opts, resume)?;
             if opts.verbose {
                 eprint!("{}", summary.report());
             }

@@ -23,6 +23,44 @@ impl DiagnosticsCsv {
         })
     }
 
+    /// Reopens the file of a run restarted at `step`: the rows of later
+    /// steps (written after the checkpoint by the run that stopped) are
+    /// cut off, atomically, and rows are appended after the rest with the
+    /// header's columns.
+    pub fn resume(path: &Path, step: u64) -> Result<Self, String> {
+        let shown = path.display();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read {shown} to resume it: {e}"))?;
+        let mut lines = text.lines();
+        let header = lines
+            .next()
+            .ok_or_else(|| format!("{shown} is empty: cannot resume it"))?;
+        let mut kept = format!("{header}\n");
+        for (k, line) in lines.enumerate() {
+            let first = line.split(',').next().unwrap_or("");
+            let row_step: u64 = first
+                .parse()
+                .map_err(|_| format!("{shown}:{}: step {first:?} is not a whole number", k + 2))?;
+            if row_step > step {
+                break;
+            }
+            kept += line;
+            kept.push('\n');
+        }
+        let tmp = crate::io::atomic_path(path);
+        std::fs::write(&tmp, kept).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
+        crate::io::commit_atomic(path)?;
+        let f = std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .map_err(|e| format!("cannot open {shown} to append: {e}"))?;
+        Ok(DiagnosticsCsv {
+            path: path.to_path_buf(),
+            out: BufWriter::new(f),
+            columns: header.split(',').map(str::to_string).collect(),
+        })
+    }
+
     /// Writes a row of (column, value); the first row also writes the
     /// header. Later rows must have the same columns.
     pub fn write_row(&mut self, row: &[(String, f64)]) -> Result<(), String> {
@@ -44,5 +82,41 @@ fn format_value(v: f64) -> String {
         format!("{}", v as i64)
     } else {
         format!("{v:.17e}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(step: u64) -> Vec<(String, f64)> {
+        vec![
+            ("step".into(), step as f64),
+            ("time".into(), 0.5 * step as f64),
+        ]
+    }
+
+    #[test]
+    fn resume_cuts_the_rows_after_the_step_and_appends() {
+        let dir = std::env::temp_dir().join(format!("consph_csv_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("diagnostics.csv");
+        let mut csv = DiagnosticsCsv::create(&path).unwrap();
+        for step in 0..6 {
+            csv.write_row(&row(step)).unwrap();
+        }
+        drop(csv);
+        let mut csv = DiagnosticsCsv::resume(&path, 3).unwrap();
+        csv.write_row(&row(4)).unwrap();
+        drop(csv);
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(
+            text,
+            "step,time\n0,0\n1,5.00000000000000000e-1\n2,1\n3,1.50000000000000000e0\n4,2\n"
+        );
+        std::fs::write(&path, "step,time\n0,0\nx,1\n").unwrap();
+        let err = DiagnosticsCsv::resume(&path, 3).err().unwrap();
+        assert!(err.contains("diagnostics.csv:3"), "{err}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

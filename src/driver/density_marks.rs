@@ -14,6 +14,8 @@ pub(super) struct DensityMarks {
     pub due: bool,
     /// The run ends at the next synchronised step.
     pub stop: bool,
+    /// The largest peak density seen.
+    pub peak: f64,
 }
 
 impl DensityMarks {
@@ -34,12 +36,27 @@ impl DensityMarks {
             end: scene.time.stop_density_g_cm3.map(|d| d / unit),
             due: false,
             stop: false,
+            peak: 0.0,
+        }
+    }
+
+    /// The marks of a run restarted where it had seen `peak`: those above
+    /// it are still to pass.
+    pub fn resumed(plan: &RunPlan, peak: f64, due: bool, stop: bool) -> DensityMarks {
+        let mut m = DensityMarks::of(plan);
+        m.snapshots.retain(|&d| peak < d);
+        DensityMarks {
+            due,
+            stop,
+            peak,
+            ..m
         }
     }
 
     /// True when `rho_max` passed a mark not passed before (each one
     /// once; several at once count as one).
     pub fn pass(&mut self, rho_max: f64) -> bool {
+        self.peak = self.peak.max(rho_max);
         let before = self.snapshots.len();
         self.snapshots.retain(|&d| rho_max < d);
         let mut passed = self.snapshots.len() < before;

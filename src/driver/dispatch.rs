@@ -1,20 +1,43 @@
 //! One `match` from the plan's enums to a monomorphised simulation.
 
-use super::{initial_particles, RunOptions, RunSummary, Simulation};
+use super::{initial_particles, InitialState, RunOptions, RunSummary, Simulation};
 use crate::comm::Comm;
+use crate::io::checkpoint::Checkpoint;
 use crate::kernel::{CubicSpline, Kernel, KernelKind, WendlandC2, WendlandC4, WendlandC6};
 use crate::neighbours::{Boundary, Open, Periodic};
 use crate::scene::RunPlan;
 
-/// Runs a plan to the end.
-pub fn run(plan: &RunPlan, comm: &Comm, opts: &RunOptions) -> Result<RunSummary, String> {
-    let init = initial_particles(plan, comm)?;
-    let b = init.sim_box;
+/// Where a run starts: its initial conditions, or a checkpoint (this
+/// rank's share of either).
+#[allow(clippy::large_enum_variant)] // one per run, moved twice
+enum Start {
+    /// The scene's initial conditions.
+    Fresh(InitialState),
+    /// A checkpoint of the scene's run (`consph run --restart`).
+    Checkpoint(Checkpoint),
+}
+
+/// Runs a plan to the end, from its initial conditions or from the
+/// checkpoint `resume`.
+pub fn run(
+    plan: &RunPlan,
+    comm: &Comm,
+    opts: &RunOptions,
+    resume: Option<Checkpoint>,
+) -> Result<RunSummary, String> {
+    let start = match resume {
+        Some(cp) => Start::Checkpoint(cp),
+        None => Start::Fresh(initial_particles(plan, comm)?),
+    };
+    let b = match &start {
+        Start::Fresh(init) => init.sim_box,
+        Start::Checkpoint(cp) => cp.state.sim_box,
+    };
     if b.periodic {
         let bnd = Periodic { size: b.size };
-        by_kernel(plan, comm, opts, init, bnd)
+        by_kernel(plan, comm, opts, start, bnd)
     } else {
-        by_kernel(plan, comm, opts, init, Open)
+        by_kernel(plan, comm, opts, start, Open)
     }
 }
 
@@ -22,14 +45,14 @@ fn by_kernel<B: Boundary>(
     plan: &RunPlan,
     comm: &Comm,
     opts: &RunOptions,
-    init: super::InitialState,
+    start: Start,
     bnd: B,
 ) -> Result<RunSummary, String> {
     match plan.loaded.scene.sph.kernel {
-        KernelKind::WendlandC2 => go::<WendlandC2, B>(plan, comm, opts, init, bnd),
-        KernelKind::WendlandC4 => go::<WendlandC4, B>(plan, comm, opts, init, bnd),
-        KernelKind::WendlandC6 => go::<WendlandC6, B>(plan, comm, opts, init, bnd),
-        KernelKind::CubicSpline => go::<CubicSpline, B>(plan, comm, opts, init, bnd),
+        KernelKind::WendlandC2 => go::<WendlandC2, B>(plan, comm, opts, start, bnd),
+        KernelKind::WendlandC4 => go::<WendlandC4, B>(plan, comm, opts, start, bnd),
+        KernelKind::WendlandC6 => go::<WendlandC6, B>(plan, comm, opts, start, bnd),
+        KernelKind::CubicSpline => go::<CubicSpline, B>(plan, comm, opts, start, bnd),
     }
 }
 
@@ -37,10 +60,13 @@ fn go<K: Kernel, B: Boundary>(
     plan: &RunPlan,
     comm: &Comm,
     opts: &RunOptions,
-    init: super::InitialState,
+    start: Start,
     bnd: B,
 ) -> Result<RunSummary, String> {
-    Simulation::<K, B>::new(plan, comm, opts, init, bnd).run()
+    match start {
+        Start::Fresh(init) => Simulation::<K, B>::new(plan, comm, opts, init, bnd).run(),
+        Start::Checkpoint(cp) => Simulation::<K, B>::resume(plan, comm, opts, cp, bnd),
+    }
 }
 
 /// Relaxes a `random` set into a glass (`generator = "glass"`): damped SPH
@@ -48,8 +74,8 @@ fn go<K: Kernel, B: Boundary>(
 pub fn relax_glass(
     plan: &RunPlan,
     comm: &Comm,
-    init: super::InitialState,
-) -> Result<super::InitialState, String> {
+    init: InitialState,
+) -> Result<InitialState, String> {
     use super::simulation::{relaxation_plan, RELAX_STEPS};
     let ic = &plan.loaded.scene.initial_conditions;
     let steps = ic.relax_steps.unwrap_or(RELAX_STEPS);
@@ -59,7 +85,7 @@ pub fn relax_glass(
     let mut parts = relaxed(&rplan, comm, init, bnd, steps)?;
     parts.u.fill(ic.internal_energy);
     parts.alpha.fill(0.0);
-    Ok(super::InitialState { parts, sim_box })
+    Ok(InitialState { parts, sim_box })
 }
 
 /// Relaxes a polytropic star (`generator = "polytrope"`) into hydrostatic
@@ -70,17 +96,17 @@ pub fn relax_glass(
 pub fn relax_star(
     plan: &RunPlan,
     comm: &Comm,
-    init: super::InitialState,
+    init: InitialState,
     k: f64,
     gamma: f64,
     steps: u64,
-) -> Result<super::InitialState, String> {
+) -> Result<InitialState, String> {
     use super::simulation::star_relaxation_plan;
     let rplan = star_relaxation_plan(plan, k, gamma)?;
     let mut parts = relaxed(&rplan, comm, init, Open, steps)?;
     parts.alpha.fill(0.0);
     let sim_box = super::global_bounding(comm, &parts);
-    Ok(super::InitialState { parts, sim_box })
+    Ok(InitialState { parts, sim_box })
 }
 
 /// `steps` damped steps of `rplan` from `init`; this rank's particles at
@@ -88,7 +114,7 @@ pub fn relax_star(
 fn relaxed<B: Boundary>(
     rplan: &RunPlan,
     comm: &Comm,
-    init: super::InitialState,
+    init: InitialState,
     bnd: B,
     steps: u64,
 ) -> Result<crate::particles::Particles, String> {

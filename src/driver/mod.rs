@@ -6,12 +6,14 @@
 mod dispatch;
 mod initial_conditions;
 mod output;
+mod restart;
 mod setup;
 mod simulation;
 
 pub use dispatch::run;
 pub use initial_conditions::write_initial_conditions;
 pub use output::Work;
+pub use restart::{restart_plan, RestartArgs};
 pub use setup::{global_bounding, initial_particles, InitialState};
 pub use simulation::{RunSummary, Simulation};
 

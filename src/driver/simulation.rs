@@ -33,6 +33,8 @@ use std::io::IsTerminal;
 use std::marker::PhantomData;
 use std::time::Instant;
 
+#[path = "checkpointing.rs"]
+mod checkpointing;
 #[path = "density_marks.rs"]
 mod density_marks;
 #[path = "density_stage.rs"]
@@ -46,6 +48,7 @@ mod relax;
 #[path = "time_steps.rs"]
 mod time_steps;
 
+use checkpointing::Saving;
 use density_marks::DensityMarks;
 use time_steps::Clock;
 
@@ -68,6 +71,20 @@ pub struct RunSummary {
     pub steps: u64,
     /// Wall seconds per stage, over the whole run.
     pub timers: Timers,
+    /// The stop signal that ended the run early, after a checkpoint.
+    pub stopped_by: Option<&'static str>,
+}
+
+/// Where the run loop is: saved in a checkpoint, with the particles.
+struct Progress {
+    /// The index of the next snapshot.
+    snapshot: usize,
+    /// The peak densities still watched.
+    marks: DensityMarks,
+    /// The current block has steps left.
+    in_block: bool,
+    /// Where the current block must end: the next output, or the end.
+    stop: f64,
 }
 
 /// A run, generic over kernel and boundary.
@@ -143,15 +160,26 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         init: InitialState,
         bnd: B,
     ) -> Self {
+        let mut init = init;
+        if let Some(h) = &plan.hydro {
+            init.parts.alpha.fill(h.viscosity.alpha_start());
+        }
+        Self::of_particles(plan, comm, opts, init, bnd)
+    }
+
+    /// A simulation of these particles as they are.
+    fn of_particles(
+        plan: &'a RunPlan,
+        comm: &'a Comm,
+        opts: &'a RunOptions,
+        init: InitialState,
+        bnd: B,
+    ) -> Self {
         let mut timers = Timers::default();
         for s in &plan.pipeline {
             timers.add(s.name(), 0.0);
         }
         let n = init.parts.len();
-        let mut init = init;
-        if let Some(h) = &plan.hydro {
-            init.parts.alpha.fill(h.viscosity.alpha_start());
-        }
         Simulation {
             plan,
             comm,
@@ -186,75 +214,56 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
 
     /// Runs the initial state and then every step to `time.end`: blocks
     /// of steps ([`time_steps`]), each ending where every particle is
-    /// synchronised, at an output time or before.
+    /// synchronised, at an output time or before. A checkpoint is written
+    /// when one is due (`checkpointing.rs`); after a stop signal the run
+    /// returns there.
     pub fn run(mut self) -> Result<RunSummary, String> {
-        let scene = &self.plan.loaded.scene;
-        let (time, output) = (&scene.time, &scene.output);
         // Created with the first output, so that a run refused in its
         // first step leaves nothing behind.
         let mut csv: Option<DiagnosticsCsv> = None;
         let t_step = Instant::now();
         let mut traffic = self.traffic();
-        let mut c = self.compute(&mut traffic)?;
-        let mut summary = self.report(&mut csv, 0.0, &c, Some(0), t_step, traffic)?;
-        let mut snapshot = 1;
+        let c = self.compute(&mut traffic)?;
+        let summary = self.report(&mut csv, 0.0, &c, Some(0), t_step, traffic)?;
+        self.remove_earlier_checkpoint()?;
+        let progress = Progress {
+            snapshot: 1,
+            marks: DensityMarks::of(self.plan),
+            in_block: false,
+            stop: 0.0,
+        };
+        self.run_on(csv, progress, summary)
+    }
+
+    /// The steps from `progress` on.
+    fn run_on(
+        mut self,
+        mut csv: Option<DiagnosticsCsv>,
+        mut progress: Progress,
+        mut summary: RunSummary,
+    ) -> Result<RunSummary, String> {
+        let scene = &self.plan.loaded.scene;
+        let (time, output) = (&scene.time, &scene.output);
         let bar = self.run_bar();
-        let mut marks = DensityMarks::of(self.plan);
+        let mut saving = Saving::of(output);
         loop {
-            let stop = output.next_snapshot_after(self.time).min(time.end);
-            self.rebalance_after_block();
-            if marks.stop || !self.begin_block(stop) {
-                break;
-            }
-            loop {
-                self.flush_timers();
-                let t_step = Instant::now();
-                let mut traffic = self.traffic();
-                let t = Instant::now();
-                let dt = self.advance();
-                self.timers.add("drift", t.elapsed().as_secs_f64());
-                self.step += 1;
-                c = self.compute(&mut traffic)?;
-                let t = Instant::now();
-                self.close_kicks();
-                let end = self.clock.at_block_end() || self.synchronised();
-                if !end {
-                    self.next_steps();
-                }
-                self.timers.add("kick", t.elapsed().as_secs_f64());
-                let r = self.check_finite();
-                if self.comm.all_ok(r.clone()).is_err() {
-                    return Err(self.emergency(r));
-                }
-                let at_output = end && (self.time >= stop * (1.0 - 1e-12) || marks.due);
-                let index = at_output.then_some(snapshot);
-                summary = self.report(&mut csv, dt, &c, index, t_step, traffic)?;
-                snapshot += at_output as usize;
-                marks.due &= !at_output;
-                // A peak density passed: a snapshot, and perhaps the end,
-                // where the particles are synchronised.
-                if marks.pass(summary.conserved.rho_max) {
-                    if end {
-                        if !at_output {
-                            self.write_snapshot(snapshot)?;
-                            snapshot += 1;
-                        }
-                    } else {
-                        marks.due = true;
-                        self.synchronise();
-                    }
-                }
-                bar.set_position((1000.0 * self.time / time.end).round() as u64);
-                bar.set_message(format!(
-                    "step {} t = {:.4e} dt = {dt:.3e}",
-                    self.step, self.time
-                ));
-                if end {
+            if !progress.in_block {
+                progress.stop = output.next_snapshot_after(self.time).min(time.end);
+                self.rebalance_after_block();
+                if progress.marks.stop || !self.begin_block(progress.stop) {
                     break;
                 }
+                progress.in_block = true;
+            }
+            summary = self.step(&mut csv, &mut progress)?;
+            bar.set_position((1000.0 * self.time / time.end).round() as u64);
+            bar.set_message(format!("step {} t = {:.4e}", self.step, self.time));
+            if let Some(signal) = self.checkpoint_if_due(&mut saving, &progress)? {
+                summary.stopped_by = Some(signal);
+                break;
             }
         }
-        if marks.stop && self.comm.is_root() && self.opts.verbose {
+        if progress.marks.stop && self.comm.is_root() && self.opts.verbose {
             eprintln!(
                 "peak density {:.4e} g/cm³ passed time.stop_density_g_cm3 at t = {:.6e}",
                 summary.conserved.rho_max * self.plan.units.density_cgs(),
@@ -265,6 +274,56 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         self.flush_timers();
         summary.steps = self.step;
         summary.timers = self.total;
+        Ok(summary)
+    }
+
+    /// One step: the clock to the next end of a step, the computation for
+    /// the particles whose step ends, their closing kicks and next steps,
+    /// diagnostics, and the snapshots due (at an output time, or where the
+    /// peak density passed a mark: then every particle is synchronised at
+    /// the next end of the finest step, and written there).
+    fn step(
+        &mut self,
+        csv: &mut Option<DiagnosticsCsv>,
+        progress: &mut Progress,
+    ) -> Result<RunSummary, String> {
+        self.flush_timers();
+        let t_step = Instant::now();
+        let mut traffic = self.traffic();
+        let t = Instant::now();
+        let dt = self.advance();
+        self.timers.add("drift", t.elapsed().as_secs_f64());
+        self.step += 1;
+        let c = self.compute(&mut traffic)?;
+        let t = Instant::now();
+        self.close_kicks();
+        let end = self.clock.at_block_end() || self.synchronised();
+        if !end {
+            self.next_steps();
+        }
+        self.timers.add("kick", t.elapsed().as_secs_f64());
+        let r = self.check_finite();
+        if self.comm.all_ok(r.clone()).is_err() {
+            return Err(self.emergency(r));
+        }
+        let marks = &mut progress.marks;
+        let at_output = end && (self.time >= progress.stop * (1.0 - 1e-12) || marks.due);
+        let index = at_output.then_some(progress.snapshot);
+        let summary = self.report(csv, dt, &c, index, t_step, traffic)?;
+        progress.snapshot += at_output as usize;
+        marks.due &= !at_output;
+        if marks.pass(summary.conserved.rho_max) {
+            if end {
+                if !at_output {
+                    self.write_snapshot(progress.snapshot)?;
+                    progress.snapshot += 1;
+                }
+            } else {
+                marks.due = true;
+                self.synchronise();
+            }
+        }
+        progress.in_block = !end;
         Ok(summary)
     }
 
@@ -439,6 +498,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             work,
             steps: self.step,
             timers: Timers::default(),
+            stopped_by: None,
         })
     }
 

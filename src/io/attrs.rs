@@ -71,21 +71,27 @@ pub fn read_attr_f64s(loc: &Location, name: &str) -> Option<Vec<f64>> {
 }
 
 /// Reads a string attribute (fixed-length, any of the widths above, or
-/// variable-length).
+/// variable-length). A fixed-length string is read at a width that holds
+/// it (HDF5 would silently cut it to a narrower one).
 pub fn read_attr_string(loc: &Location, name: &str) -> Option<String> {
     let a = loc.attr(name).ok()?;
+    let stored = a.dtype().map_or(0, |t| t.size());
     macro_rules! try_fixed {
         ($($n:literal),*) => {$(
-            if let Ok(v) = a.read_scalar::<FixedAscii<$n>>() {
-                return Some(v.as_str().to_string());
+            if stored <= $n {
+                if let Ok(v) = a.read_scalar::<FixedAscii<$n>>() {
+                    return Some(v.as_str().to_string());
+                }
             }
         )*};
     }
     try_fixed!(16, 64, 256, 1024, 4096);
     macro_rules! try_unicode {
         ($($n:literal),*) => {$(
-            if let Ok(v) = a.read_scalar::<FixedUnicode<$n>>() {
-                return Some(v.as_str().to_string());
+            if stored <= $n {
+                if let Ok(v) = a.read_scalar::<FixedUnicode<$n>>() {
+                    return Some(v.as_str().to_string());
+                }
             }
         )*};
     }
@@ -96,4 +102,31 @@ pub fn read_attr_string(loc: &Location, name: &str) -> Option<String> {
     a.read_scalar::<hdf5::types::VarLenAscii>()
         .ok()
         .map(|v| v.as_str().to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn strings_of_every_width_read_back_whole() {
+        let dir = std::env::temp_dir().join(format!("consph_attrs_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("strings.h5");
+        let f = hdf5::File::create(&path).unwrap();
+        let texts = [
+            "short",
+            &"a".repeat(40),
+            &"b".repeat(300),
+            "ρ > 1e-13 g/cm³",
+        ];
+        for (k, t) in texts.iter().enumerate() {
+            string(&f, &format!("s{k}"), t).unwrap();
+        }
+        for (k, t) in texts.iter().enumerate() {
+            assert_eq!(read_attr_string(&f, &format!("s{k}")).as_deref(), Some(*t));
+        }
+        drop(f);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -20,7 +20,21 @@ pub struct OutputParams {
     /// particles are synchronised at the next end of the finest step.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub snapshot_densities_g_cm3: Vec<f64>,
+    /// Write the checkpoint (`checkpoint/checkpoint.h5`) every this many steps.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checkpoint_every_steps: Option<u64>,
+    /// Write the checkpoint (`checkpoint/checkpoint.h5`) every this many minutes of wall time.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checkpoint_every_minutes: Option<f64>,
 }
+
+/// The keys that may differ between a checkpoint's scene and the scene of
+/// its restart without `--force`: they change when the run is saved, not
+/// what it computes or writes.
+pub const RESTART_FREE_KEYS: [&str; 2] = [
+    "output.checkpoint_every_steps",
+    "output.checkpoint_every_minutes",
+];
 
 fn default_every() -> u64 {
     1
@@ -33,6 +47,8 @@ impl Default for OutputParams {
             snapshot_times: Vec::new(),
             snapshot_every: None,
             snapshot_densities_g_cm3: Vec::new(),
+            checkpoint_every_steps: None,
+            checkpoint_every_minutes: None,
         }
     }
 }
@@ -62,6 +78,16 @@ impl OutputParams {
                 "output.snapshot_times contains {t}: times must be positive (the first \
                  snapshot, at the start, is always written)"
             ));
+        }
+        if self.checkpoint_every_steps == Some(0) {
+            return Err("output.checkpoint_every_steps = 0: must be ≥ 1 (steps)".into());
+        }
+        if let Some(m) = self.checkpoint_every_minutes {
+            if !(m.is_finite() && m > 0.0) {
+                return Err(format!(
+                    "output.checkpoint_every_minutes = {m}: must be a positive number of minutes"
+                ));
+            }
         }
         if let Some(dt) = self.snapshot_every {
             if !(dt.is_finite() && dt > 0.0) {

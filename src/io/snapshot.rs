@@ -3,6 +3,7 @@
 //! and renamed when complete.
 
 use super::attrs::{array, scalar, string};
+use super::turns::Turns;
 use super::{atomic_path, commit_atomic, discard_atomic, ParamValue};
 use crate::comm::Comm;
 use crate::neighbours::SimBox;
@@ -35,7 +36,7 @@ pub fn snapshot_path(dir: &Path, index: usize) -> std::path::PathBuf {
 /// Writes `parts` to `path` atomically (one process holds every particle).
 pub fn write_snapshot(path: &Path, parts: &Particles, meta: &SnapshotMeta) -> Result<(), String> {
     let tmp = atomic_path(path);
-    let result = File::create(&tmp)
+    let result = create_file(&tmp)
         .and_then(|f| create_layout(&f, parts.len() as u64, meta))
         .and_then(|()| write_rows(&tmp, 0, parts, meta.gravity))
         .map_err(|e| format!("cannot write snapshot {}: {e}", path.display()));
@@ -48,11 +49,10 @@ pub fn write_snapshot(path: &Path, parts: &Particles, meta: &SnapshotMeta) -> Re
     }
 }
 
-/// Writes one snapshot from every rank's `parts`: rank 0 creates the file
-/// (header, units, parameters, datasets of N rows), then each rank in turn
-/// writes its rows after those of the ranks before it (serial HDF5), and
-/// rank 0 moves the finished file into place. Every rank returns the same
-/// result; a failed write on any rank stops all of them and leaves no file.
+/// Writes one snapshot from every rank's `parts`, rows in rank order
+/// ([`Turns`]): rank 0 writes the header, units, parameters and datasets of
+/// N rows. Every rank returns the same result; a failed write on any rank
+/// stops all of them and leaves no file.
 pub fn write_snapshot_ranks(
     comm: &Comm,
     path: &Path,
@@ -62,49 +62,25 @@ pub fn write_snapshot_ranks(
     if comm.size() == 1 {
         return write_snapshot(path, parts, meta);
     }
-    let counts: Vec<u64> = comm
-        .all_gather_u64(&[parts.len() as u64])
-        .iter()
-        .map(|c| c[0])
-        .collect();
-    let total: u64 = counts.iter().sum();
-    let offset: u64 = counts[..comm.rank()].iter().sum();
-    let tmp = atomic_path(path);
-    let shown = path.display();
-    let mut status = Ok(());
-    for turn in 0..comm.size() {
-        let mine = if turn == comm.rank() {
-            let r = if turn == 0 {
-                File::create(&tmp).and_then(|f| create_layout(&f, total, meta))
-            } else {
-                Ok(())
-            };
-            r.and_then(|()| write_rows(&tmp, offset as usize, parts, meta.gravity))
-                .map_err(|e| format!("cannot write snapshot {shown}: {e}"))
-                .and_then(|()| {
-                    if crate::fault::injected("snapshot_write", turn) {
-                        Err(format!(
-                            "cannot write snapshot {shown}: injected fault (CONSPH_FAULT)"
-                        ))
-                    } else {
-                        Ok(())
-                    }
-                })
-        } else {
-            Ok(())
-        };
-        status = comm.all_ok(mine);
-        if status.is_err() {
-            break;
-        }
-    }
-    if comm.is_root() {
-        match &status {
-            Ok(()) => status = commit_atomic(path),
-            Err(_) => discard_atomic(path),
-        }
-    }
-    comm.all_ok(status.map_err(|e| e.to_string()))
+    let turns = Turns {
+        what: "snapshot",
+        fault_site: "snapshot_write",
+    };
+    turns.write(
+        comm,
+        path,
+        parts.len(),
+        |tmp, total| create_file(tmp).and_then(|f| create_layout(&f, total, meta)),
+        |tmp, offset| write_rows(tmp, offset, parts, meta.gravity),
+    )
+}
+
+/// A new HDF5 file without object timestamps (the root group's included),
+/// so that a rerun writes the same bytes.
+pub fn create_file(path: &Path) -> hdf5::Result<File> {
+    File::with_options()
+        .with_fcpl(|p| p.obj_track_times(false))
+        .create(path)
 }
 
 fn group(f: &File, name: &str) -> hdf5::Result<Group> {

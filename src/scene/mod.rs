@@ -89,6 +89,8 @@ pub struct LoadedScene {
     pub path: PathBuf,
     /// The file's text (to locate keys in error messages).
     pub text: String,
+    /// The `--set` overrides applied to it.
+    pub sets: Vec<String>,
 }
 
 impl LoadedScene {
@@ -105,9 +107,15 @@ impl LoadedScene {
 /// Reads a scene file and applies `--set key=value` overrides. Errors name
 /// the file, the line where the parser knows it, and what is accepted.
 pub fn load_scene(path: &Path, sets: &[String]) -> Result<LoadedScene, String> {
-    let shown = path.display();
     let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read scene file {shown}: {e}"))?;
+        .map_err(|e| format!("cannot read scene file {}: {e}", path.display()))?;
+    scene_from_text(path, text, sets)
+}
+
+/// A scene from its text (read from `path`, or kept in a checkpoint), with
+/// `--set` overrides.
+pub fn scene_from_text(path: &Path, text: String, sets: &[String]) -> Result<LoadedScene, String> {
+    let shown = path.display();
     let mut table: toml::Table = toml::from_str(&text).map_err(|e| format!("{shown}: {e}"))?;
     for s in sets {
         let (key, value) = parse_override(s)?;
@@ -128,5 +136,6 @@ pub fn load_scene(path: &Path, sets: &[String]) -> Result<LoadedScene, String> {
         scene,
         path: path.to_path_buf(),
         text,
+        sets: sets.to_vec(),
     })
 }

@@ -1,0 +1,324 @@
+//! Checkpoints: everything a run needs to go on exactly where it stopped,
+//! in the run's output folder as `checkpoint/checkpoint.h5` (DESIGN.md §5),
+//! one HDF5 file written atomically (a crash while writing leaves the
+//! previous checkpoint).
+//!
+//! Layout (format 1):
+//! - `/Particles/Records`: N × `RECORD_WORDS` u64, every field of every
+//!   particle bit for bit, as migration packs them
+//!   ([`Particles::pack_record`]), rows in global key order (rank 0's
+//!   particles first, each rank's in its store order);
+//! - `/Particles/TimeStepTarget`: N f64, each particle's allowed step;
+//! - `/Ranks/Counts`, `/Ranks/KeySplit`, `/Ranks/BlockWork`: the rows,
+//!   key range and work of each rank of the run that wrote it;
+//! - `/Scene/Text`, `/Scene/Path`, `/Scene/Sets`: the scene file's text,
+//!   its path and the `--set` overrides (UTF-8 bytes; sets one per line);
+//! - `/State`: attributes of the run's position (step, time, clock,
+//!   snapshot counter, flags), the box and the format.
+//!
+//! `h5py` reads it, but it is not a snapshot: use the snapshots for
+//! analysis.
+
+use super::attrs::{array, scalar, string};
+use super::snapshot::create_file;
+use super::turns::Turns;
+use crate::comm::Comm;
+use crate::math::Vec3;
+use crate::neighbours::SimBox;
+use crate::particles::{Particles, RECORD_WORDS};
+use hdf5::{File, Group};
+use ndarray::{s, Array2};
+use std::path::{Path, PathBuf};
+
+/// The checkpoint's file in an output folder.
+pub fn checkpoint_path(dir: &Path) -> PathBuf {
+    dir.join("checkpoint").join("checkpoint.h5")
+}
+
+/// What `/State/Format` says; a file with another is refused.
+const FORMAT: &str = "consph checkpoint 1";
+
+/// Where a run is, besides its particles.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunState {
+    /// Steps taken.
+    pub step: u64,
+    /// Simulation time.
+    pub time: f64,
+    /// The block: start time, length, and ticks into it.
+    pub block_start: f64,
+    /// The block's length.
+    pub block_len: f64,
+    /// Ticks into the block.
+    pub tick: u64,
+    /// True when the block has steps left.
+    pub in_block: bool,
+    /// Where the block must end (the next output or the end).
+    pub block_stop: f64,
+    /// The index of the next snapshot.
+    pub next_snapshot: u64,
+    /// New key ranges at the next decomposition.
+    pub rebalance: bool,
+    /// Gravity has been computed once (|a_old| exists).
+    pub gravity_done: bool,
+    /// The largest peak density seen (code units).
+    pub peak_density: f64,
+    /// A density snapshot is due at the next synchronised step.
+    pub mark_due: bool,
+    /// The stop density was passed: the run ends at the next block end.
+    pub mark_stop: bool,
+    /// The box of the last decomposition.
+    pub sim_box: SimBox,
+    /// Rows of each rank.
+    pub counts: Vec<u64>,
+    /// Key-range bounds of the ranks (P + 1).
+    pub key_split: Vec<u64>,
+    /// Each rank's work since its block began.
+    pub block_work: Vec<u64>,
+    /// The scene file's path, text and overrides.
+    pub scene_path: String,
+    /// The scene file's text.
+    pub scene_text: String,
+    /// The `--set` overrides.
+    pub scene_sets: Vec<String>,
+}
+
+/// A checkpoint as one rank reads it.
+pub struct Checkpoint {
+    /// The run's state.
+    pub state: RunState,
+    /// This rank's particles.
+    pub parts: Particles,
+    /// Their allowed steps.
+    pub dt_target: Vec<f64>,
+    /// True when the file was written on this many ranks: each rank has
+    /// back exactly its particles, key range and work.
+    pub same_ranks: bool,
+}
+
+/// Writes the checkpoint at `path` from every rank: `parts` (this rank's
+/// particles, no ghosts) and `dt_target`, in turn; rank 0 adds `state`
+/// (its `counts` and `block_work` are gathered here).
+pub fn write_checkpoint(
+    comm: &Comm,
+    path: &Path,
+    state: &RunState,
+    parts: &Particles,
+    dt_target: &[f64],
+    block_work: u64,
+) -> Result<(), String> {
+    let gathered = |x: u64| comm.all_gather_u64(&[x]).iter().map(|c| c[0]).collect();
+    let state = RunState {
+        counts: gathered(parts.len() as u64),
+        block_work: gathered(block_work),
+        ..state.clone()
+    };
+    let turns = Turns {
+        what: "checkpoint",
+        fault_site: "checkpoint_write",
+    };
+    turns.write(
+        comm,
+        path,
+        parts.len(),
+        |tmp, total| create_layout(tmp, total, &state),
+        |tmp, offset| write_rows(tmp, offset, parts, dt_target),
+    )
+}
+
+fn create_layout(tmp: &Path, n: u64, st: &RunState) -> hdf5::Result<()> {
+    let f = create_file(tmp)?;
+    let g = f.create_group("Particles")?;
+    let n = n as usize;
+    g.new_dataset::<u64>()
+        .shape((n, RECORD_WORDS))
+        .create("Records")?;
+    g.new_dataset::<f64>().shape(n).create("TimeStepTarget")?;
+    let r = f.create_group("Ranks")?;
+    r.new_dataset_builder()
+        .with_data(&st.counts)
+        .create("Counts")?;
+    r.new_dataset_builder()
+        .with_data(&st.key_split)
+        .create("KeySplit")?;
+    r.new_dataset_builder()
+        .with_data(&st.block_work)
+        .create("BlockWork")?;
+    let sc = f.create_group("Scene")?;
+    let bytes = |g: &Group, name: &str, s: &str| {
+        g.new_dataset_builder()
+            .with_data(s.as_bytes())
+            .create(name)
+            .map(|_| ())
+    };
+    bytes(&sc, "Text", &st.scene_text)?;
+    bytes(&sc, "Path", &st.scene_path)?;
+    bytes(&sc, "Sets", &st.scene_sets.join("\n"))?;
+    let a = f.create_group("State")?;
+    string(&a, "Format", FORMAT)?;
+    string(&a, "Code", concat!("consph ", env!("CARGO_PKG_VERSION")))?;
+    scalar(&a, "RecordWords", RECORD_WORDS as u64)?;
+    scalar(&a, "Step", st.step)?;
+    scalar(&a, "Time", st.time)?;
+    scalar(&a, "BlockStart", st.block_start)?;
+    scalar(&a, "BlockLength", st.block_len)?;
+    scalar(&a, "Tick", st.tick)?;
+    scalar(&a, "InBlock", st.in_block as u8)?;
+    scalar(&a, "BlockStop", st.block_stop)?;
+    scalar(&a, "NextSnapshot", st.next_snapshot)?;
+    scalar(&a, "Rebalance", st.rebalance as u8)?;
+    scalar(&a, "GravityDone", st.gravity_done as u8)?;
+    scalar(&a, "PeakDensity", st.peak_density)?;
+    scalar(&a, "MarkDue", st.mark_due as u8)?;
+    scalar(&a, "MarkStop", st.mark_stop as u8)?;
+    array(&a, "BoxLow", &st.sim_box.lo)?;
+    array(&a, "BoxSize", &st.sim_box.size)?;
+    scalar(&a, "Periodic", st.sim_box.periodic as u8)?;
+    f.close()
+}
+
+fn write_rows(tmp: &Path, offset: usize, p: &Particles, dt: &[f64]) -> hdf5::Result<()> {
+    let f = File::open_rw(tmp)?;
+    let g = f.group("Particles")?;
+    let n = p.len();
+    let mut words = Vec::with_capacity(n * RECORD_WORDS);
+    for i in 0..n {
+        p.pack_record(i, &mut words);
+    }
+    let records = Array2::from_shape_vec((n, RECORD_WORDS), words).expect("N × RECORD_WORDS");
+    g.dataset("Records")?
+        .write_slice(&records, s![offset..offset + n, ..])?;
+    g.dataset("TimeStepTarget")?
+        .write_slice(dt, offset..offset + n)?;
+    f.close()
+}
+
+/// Reads the checkpoint at `path` for `rank` of `ranks`: on the rank count
+/// that wrote it, each rank's own rows; on another, an even slab of the
+/// rows (which are in key order). Errors name the file and what is wrong.
+pub fn read_checkpoint(path: &Path, rank: usize, ranks: usize) -> Result<Checkpoint, String> {
+    let shown = path.display();
+    if !path.exists() {
+        return Err(format!(
+            "no checkpoint {shown}: --restart needs the output folder of a run \
+             that wrote one ([output] checkpoint_every_steps or \
+             checkpoint_every_minutes, or a SIGTERM/SIGINT)"
+        ));
+    }
+    let bad = |e: hdf5::Error| format!("checkpoint {shown}: {e}");
+    let f = File::open(path).map_err(|e| format!("cannot open checkpoint {shown}: {e}"))?;
+    let a = f.group("State").map_err(bad)?;
+    let format = super::read_attr_string(&a, "Format").unwrap_or_default();
+    if format != FORMAT {
+        return Err(format!(
+            "{shown}: format {format:?}, this consph reads {FORMAT:?}"
+        ));
+    }
+    let u = |name: &str| {
+        a.attr(name)
+            .and_then(|x| x.read_scalar::<u64>())
+            .map_err(bad)
+    };
+    let x = |name: &str| {
+        a.attr(name)
+            .and_then(|x| x.read_scalar::<f64>())
+            .map_err(bad)
+    };
+    let flag = |name: &str| {
+        a.attr(name)
+            .and_then(|x| x.read_scalar::<u8>())
+            .map(|v| v != 0)
+            .map_err(bad)
+    };
+    let vec3 = |name: &str| -> Result<Vec3, String> {
+        let v = a
+            .attr(name)
+            .and_then(|x| x.read_raw::<f64>())
+            .map_err(bad)?;
+        v.try_into()
+            .map_err(|_| format!("checkpoint {shown}: State/{name} is not 3 numbers"))
+    };
+    let words = u("RecordWords")?;
+    if words != RECORD_WORDS as u64 {
+        return Err(format!(
+            "{shown}: written with {words} words per particle, this consph packs {RECORD_WORDS}: \
+             restart it with the consph that wrote it"
+        ));
+    }
+    let ranks_ds = f.group("Ranks").map_err(bad)?;
+    let read_u64s = |name: &str| {
+        ranks_ds
+            .dataset(name)
+            .and_then(|d| d.read_raw::<u64>())
+            .map_err(bad)
+    };
+    let sc = f.group("Scene").map_err(bad)?;
+    let text = |name: &str| -> Result<String, String> {
+        let b = sc
+            .dataset(name)
+            .and_then(|d| d.read_raw::<u8>())
+            .map_err(bad)?;
+        String::from_utf8(b).map_err(|_| format!("checkpoint {shown}: Scene/{name} is not UTF-8"))
+    };
+    let sets = text("Sets")?;
+    let state = RunState {
+        step: u("Step")?,
+        time: x("Time")?,
+        block_start: x("BlockStart")?,
+        block_len: x("BlockLength")?,
+        tick: u("Tick")?,
+        in_block: flag("InBlock")?,
+        block_stop: x("BlockStop")?,
+        next_snapshot: u("NextSnapshot")?,
+        rebalance: flag("Rebalance")?,
+        gravity_done: flag("GravityDone")?,
+        peak_density: x("PeakDensity")?,
+        mark_due: flag("MarkDue")?,
+        mark_stop: flag("MarkStop")?,
+        sim_box: SimBox {
+            lo: vec3("BoxLow")?,
+            size: vec3("BoxSize")?,
+            periodic: flag("Periodic")?,
+        },
+        counts: read_u64s("Counts")?,
+        key_split: read_u64s("KeySplit")?,
+        block_work: read_u64s("BlockWork")?,
+        scene_path: text("Path")?,
+        scene_text: text("Text")?,
+        scene_sets: sets.lines().map(str::to_string).collect(),
+    };
+    let n: u64 = state.counts.iter().sum();
+    let same_ranks = state.counts.len() == ranks;
+    let rows = match same_ranks {
+        true => {
+            let start: u64 = state.counts[..rank].iter().sum();
+            start as usize..(start + state.counts[rank]) as usize
+        }
+        false => {
+            let n = n as usize;
+            n * rank / ranks..n * (rank + 1) / ranks
+        }
+    };
+    let g = f.group("Particles").map_err(bad)?;
+    let records: Array2<u64> = g
+        .dataset("Records")
+        .and_then(|d| d.read_slice_2d(s![rows.clone(), ..]))
+        .map_err(bad)?;
+    let dt_target: Vec<f64> = g
+        .dataset("TimeStepTarget")
+        .and_then(|d| d.read_slice_1d(rows.clone()))
+        .map_err(bad)?
+        .to_vec();
+    let mut parts = Particles::default();
+    let words: Vec<u64> = records.iter().copied().collect();
+    parts.push_records(&words);
+    if parts.len() != rows.len() || dt_target.len() != rows.len() {
+        return Err(format!("checkpoint {shown}: rows {rows:?} are incomplete"));
+    }
+    Ok(Checkpoint {
+        state,
+        parts,
+        dt_target,
+        same_ranks,
+    })
+}
