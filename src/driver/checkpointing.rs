@@ -6,7 +6,7 @@
 //! SIGTERM or SIGINT on any rank, after which the run returns. The end of a
 //! step is a complete state: the particles with their bins, ticks, half
 //! kicks, forces and viscosity switches, each particle's allowed step, the
-//! clock, the key ranges and the work counters. A restart on the same
+//! clock, the key ranges, the work counters and the heat viscosity made. A restart on the same
 //! number of ranks gives each rank back exactly its particles in its store
 //! order, so the run goes on bit for bit as if it had never stopped; on
 //! another number of ranks the particles are spread by key and the next
@@ -16,7 +16,7 @@ use super::{DensityMarks, Progress, RunSummary, Simulation};
 use crate::comm::Comm;
 use crate::diagnostics::DiagnosticsCsv;
 use crate::domain::KeySplit;
-use crate::io::checkpoint::{checkpoint_path, write_checkpoint, Checkpoint, RunState};
+use crate::io::checkpoint::{checkpoint_path, write_checkpoint, Checkpoint, RankShare, RunState};
 use crate::io::OutputParams;
 use crate::kernel::Kernel;
 use crate::neighbours::Boundary;
@@ -61,6 +61,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         };
         let mut sim = Self::of_particles(plan, comm, opts, init, bnd);
         sim.dt_target = cp.dt_target;
+        sim.heating = cp.heating;
         sim.time = st.time;
         sim.step = st.step;
         sim.clock = super::Clock {
@@ -75,6 +76,9 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
                 bounds: st.key_split,
             };
             sim.block_work = st.block_work[comm.rank()];
+            sim.viscous_heat = st.viscous_heat[comm.rank()];
+        } else if comm.is_root() {
+            sim.viscous_heat = st.viscous_heat.iter().sum();
         }
         let progress = Progress {
             snapshot: st.next_snapshot as usize,
@@ -191,19 +195,19 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             counts: Vec::new(),
             key_split: self.split.bounds.clone(),
             block_work: Vec::new(),
+            viscous_heat: Vec::new(),
             scene_path: loaded.path.display().to_string(),
             scene_text: loaded.text.clone(),
             scene_sets: loaded.sets.clone(),
         };
         let parts = self.particles();
-        write_checkpoint(
-            self.comm,
-            &path,
-            &state,
-            &parts,
-            &self.dt_target,
-            self.block_work,
-        )?;
+        let share = RankShare {
+            dt_target: &self.dt_target,
+            heating: &self.heating,
+            block_work: self.block_work,
+            viscous_heat: self.viscous_heat,
+        };
+        write_checkpoint(self.comm, &path, &state, &parts, &share)?;
         self.timers.add("io", t.elapsed().as_secs_f64());
         if self.opts.verbose {
             eprintln!("wrote {} (step {})", path.display(), self.step);

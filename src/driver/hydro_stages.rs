@@ -156,6 +156,7 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
             }
             p.acc[i] = f.acc;
             p.du_dt[i] = if energy { f.du_dt } else { 0.0 };
+            self.heating[k] = p.mass[i] * f.du_visc;
             p.work[i] += f.pairs as u64;
             pairs += f.pairs as u64;
             let mut dt = courant * p.h[i] / f.v_sig;

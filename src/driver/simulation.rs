@@ -114,6 +114,12 @@ pub struct Simulation<'a, K: Kernel, B: Boundary> {
     /// the step its criteria and the limiter allow, or for a particle
     /// whose step goes on, the limiter's bound alone (infinite: none).
     dt_target: Vec<f64>,
+    /// Per particle of this rank: m du/dt of viscosity at its last force
+    /// computation (0 for the others).
+    heating: Vec<f64>,
+    /// The heat viscosity made on this rank's particles since the start,
+    /// counted with the kicks: half a step at each end of a step.
+    viscous_heat: f64,
     /// Particles the limiter woke in the last step (this rank).
     woken: u64,
     /// Particles whose step ended in the last computation (this rank).
@@ -194,6 +200,8 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             gravity_done: false,
             clock: Clock::at(0.0),
             dt_target: Vec::new(),
+            heating: Vec::new(),
+            viscous_heat: 0.0,
             woken: 0,
             n_active: 0,
             block_work: 0,
@@ -363,6 +371,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         self.comm.all_ok(r)?;
         self.timers.add("domain", t.elapsed().as_secs_f64());
         self.dt_target = vec![f64::INFINITY; self.halo.local.len()];
+        self.heating = vec![0.0; self.halo.local.len()];
         let tick = self.clock.tick;
         self.n_active = self.parts.tick_end.iter().filter(|&&t| t == tick).count() as u64;
         if !self.plan.needs_density() {
@@ -466,8 +475,18 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             // whose step ended (all of them at the start).
             let bins = self.plan.has_forces().then(|| self.bin_counts());
             let woken = self.comm.sum_u64(self.woken);
+            // With hydrodynamics: the heat viscosity made since the start
+            // (kept in u by an ideal gas, lost by a barotropic one).
+            let viscous_heat = self
+                .plan
+                .hydro
+                .is_some()
+                .then(|| self.comm.sum_f64(self.viscous_heat));
             if self.comm.is_root() {
                 let mut row = diagnostics_row(self.step, self.time, dt, &cons, &c.pou, &work);
+                if let Some(heat) = viscous_heat {
+                    row.push(("e_visc".into(), heat));
+                }
                 if let Some((counts, active)) = bins {
                     row.push(("n_active".into(), active as f64));
                     row.push(("n_woken".into(), woken as f64));

@@ -147,6 +147,7 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
                 p.tick_end[i] = tick + ticks(bin);
                 let half = 0.5 * ticks(bin) as f64 * dt_tick;
                 open_kick(p, i, half);
+                self.viscous_heat += self.heating[k] * half;
                 continue;
             }
             let step = (p.tick_end[i] - p.tick_begin[i]) as f64 * dt_tick;
@@ -197,10 +198,11 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
         let own = self.halo.local.clone();
         let (tick, dt_tick) = (self.clock.tick, self.clock.dt_tick());
         let p = &mut self.parts;
-        for i in own {
+        for (k, i) in own.enumerate() {
             if p.tick_begin[i] == tick {
                 let half = 0.5 * (p.tick_end[i] - tick) as f64 * dt_tick;
                 open_kick(p, i, half);
+                self.viscous_heat += self.heating[k] * half;
             }
         }
     }
@@ -262,12 +264,13 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
         let hydro = self.plan.hydro.as_ref();
         let energy = hydro.is_some_and(|h| h.eos.has_energy_equation());
         let p = &mut self.parts;
-        for i in own {
+        for (k, i) in own.enumerate() {
             if p.tick_end[i] != tick {
                 continue;
             }
             let dt = (p.tick_end[i] - p.tick_begin[i]) as f64 * dt_tick;
             let half = 0.5 * dt;
+            self.viscous_heat += self.heating[k] * half;
             let (vh, a) = (p.vel_half[i], p.acc[i]);
             p.vel[i] = [0, 1, 2].map(|d| vh[d] + a[d] * half);
             if energy {

@@ -9,8 +9,12 @@
 //!   ([`Particles::pack_record`]), rows in global key order (rank 0's
 //!   particles first, each rank's in its store order);
 //! - `/Particles/TimeStepTarget`: N f64, each particle's allowed step;
-//! - `/Ranks/Counts`, `/Ranks/KeySplit`, `/Ranks/BlockWork`: the rows,
-//!   key range and work of each rank of the run that wrote it;
+//! - `/Particles/ViscousHeating`: N f64, m du/dt of viscosity at each
+//!   particle's last force computation (for the heat count of the next
+//!   opening kick);
+//! - `/Ranks/Counts`, `/Ranks/KeySplit`, `/Ranks/BlockWork`,
+//!   `/Ranks/ViscousHeat`: the rows, key range, work and heat made of each
+//!   rank of the run that wrote it;
 //! - `/Scene/Text`, `/Scene/Path`, `/Scene/Sets`: the scene file's text,
 //!   its path and the `--set` overrides (UTF-8 bytes; sets one per line);
 //! - `/State`: attributes of the run's position (step, time, clock,
@@ -75,6 +79,8 @@ pub struct RunState {
     pub key_split: Vec<u64>,
     /// Each rank's work since its block began.
     pub block_work: Vec<u64>,
+    /// The heat viscosity made on each rank's particles since the start.
+    pub viscous_heat: Vec<f64>,
     /// The scene file's path, text and overrides.
     pub scene_path: String,
     /// The scene file's text.
@@ -91,26 +97,40 @@ pub struct Checkpoint {
     pub parts: Particles,
     /// Their allowed steps.
     pub dt_target: Vec<f64>,
+    /// Their m du/dt of viscosity.
+    pub heating: Vec<f64>,
     /// True when the file was written on this many ranks: each rank has
     /// back exactly its particles, key range and work.
     pub same_ranks: bool,
 }
 
+/// What a rank holds besides its particles.
+pub struct RankShare<'a> {
+    /// Its particles' allowed steps.
+    pub dt_target: &'a [f64],
+    /// Its particles' m du/dt of viscosity.
+    pub heating: &'a [f64],
+    /// Its work since the block began.
+    pub block_work: u64,
+    /// The heat viscosity made on its particles.
+    pub viscous_heat: f64,
+}
+
 /// Writes the checkpoint at `path` from every rank: `parts` (this rank's
-/// particles, no ghosts) and `dt_target`, in turn; rank 0 adds `state`
-/// (its `counts` and `block_work` are gathered here).
+/// particles, no ghosts) and its share, in turn; rank 0 adds `state` (its
+/// per-rank lists are gathered here).
 pub fn write_checkpoint(
     comm: &Comm,
     path: &Path,
     state: &RunState,
     parts: &Particles,
-    dt_target: &[f64],
-    block_work: u64,
+    share: &RankShare,
 ) -> Result<(), String> {
     let gathered = |x: u64| comm.all_gather_u64(&[x]).iter().map(|c| c[0]).collect();
     let state = RunState {
         counts: gathered(parts.len() as u64),
-        block_work: gathered(block_work),
+        block_work: gathered(share.block_work),
+        viscous_heat: comm.all_gather_f64(&[share.viscous_heat]),
         ..state.clone()
     };
     let turns = Turns {
@@ -122,7 +142,7 @@ pub fn write_checkpoint(
         path,
         parts.len(),
         |tmp, total| create_layout(tmp, total, &state),
-        |tmp, offset| write_rows(tmp, offset, parts, dt_target),
+        |tmp, offset| write_rows(tmp, offset, parts, share),
     )
 }
 
@@ -134,6 +154,7 @@ fn create_layout(tmp: &Path, n: u64, st: &RunState) -> hdf5::Result<()> {
         .shape((n, RECORD_WORDS))
         .create("Records")?;
     g.new_dataset::<f64>().shape(n).create("TimeStepTarget")?;
+    g.new_dataset::<f64>().shape(n).create("ViscousHeating")?;
     let r = f.create_group("Ranks")?;
     r.new_dataset_builder()
         .with_data(&st.counts)
@@ -144,6 +165,9 @@ fn create_layout(tmp: &Path, n: u64, st: &RunState) -> hdf5::Result<()> {
     r.new_dataset_builder()
         .with_data(&st.block_work)
         .create("BlockWork")?;
+    r.new_dataset_builder()
+        .with_data(&st.viscous_heat)
+        .create("ViscousHeat")?;
     let sc = f.create_group("Scene")?;
     let bytes = |g: &Group, name: &str, s: &str| {
         g.new_dataset_builder()
@@ -177,7 +201,7 @@ fn create_layout(tmp: &Path, n: u64, st: &RunState) -> hdf5::Result<()> {
     f.close()
 }
 
-fn write_rows(tmp: &Path, offset: usize, p: &Particles, dt: &[f64]) -> hdf5::Result<()> {
+fn write_rows(tmp: &Path, offset: usize, p: &Particles, share: &RankShare) -> hdf5::Result<()> {
     let f = File::open_rw(tmp)?;
     let g = f.group("Particles")?;
     let n = p.len();
@@ -189,7 +213,9 @@ fn write_rows(tmp: &Path, offset: usize, p: &Particles, dt: &[f64]) -> hdf5::Res
     g.dataset("Records")?
         .write_slice(&records, s![offset..offset + n, ..])?;
     g.dataset("TimeStepTarget")?
-        .write_slice(dt, offset..offset + n)?;
+        .write_slice(share.dt_target, offset..offset + n)?;
+    g.dataset("ViscousHeating")?
+        .write_slice(share.heating, offset..offset + n)?;
     f.close()
 }
 
@@ -283,6 +309,10 @@ pub fn read_checkpoint(path: &Path, rank: usize, ranks: usize) -> Result<Checkpo
         counts: read_u64s("Counts")?,
         key_split: read_u64s("KeySplit")?,
         block_work: read_u64s("BlockWork")?,
+        viscous_heat: ranks_ds
+            .dataset("ViscousHeat")
+            .and_then(|d| d.read_raw::<f64>())
+            .map_err(bad)?,
         scene_path: text("Path")?,
         scene_text: text("Text")?,
         scene_sets: sets.lines().map(str::to_string).collect(),
@@ -304,21 +334,23 @@ pub fn read_checkpoint(path: &Path, rank: usize, ranks: usize) -> Result<Checkpo
         .dataset("Records")
         .and_then(|d| d.read_slice_2d(s![rows.clone(), ..]))
         .map_err(bad)?;
-    let dt_target: Vec<f64> = g
-        .dataset("TimeStepTarget")
-        .and_then(|d| d.read_slice_1d(rows.clone()))
-        .map_err(bad)?
-        .to_vec();
+    let column = |name: &str| -> Result<Vec<f64>, String> {
+        let v = g.dataset(name).and_then(|d| d.read_slice_1d(rows.clone()));
+        Ok(v.map_err(bad)?.to_vec())
+    };
+    let dt_target = column("TimeStepTarget")?;
+    let heating = column("ViscousHeating")?;
     let mut parts = Particles::default();
     let words: Vec<u64> = records.iter().copied().collect();
     parts.push_records(&words);
-    if parts.len() != rows.len() || dt_target.len() != rows.len() {
+    if parts.len() != rows.len() || dt_target.len() != rows.len() || heating.len() != rows.len() {
         return Err(format!("checkpoint {shown}: rows {rows:?} are incomplete"));
     }
     Ok(Checkpoint {
         state,
         parts,
         dt_target,
+        heating,
         same_ranks,
     })
 }

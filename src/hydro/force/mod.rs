@@ -46,6 +46,11 @@ pub struct ForceOut {
     pub acc: Vec3,
     /// du/dt.
     pub du_dt: f64,
+    /// The viscous part of du/dt, ½ Σ_b m_b Π_ab v_ab·∇̄W_ab (Monaghan
+    /// 1997, eq. 4.15): the heat that viscosity makes, counted apart so
+    /// that a barotropic gas, which has no energy equation, can report
+    /// what it loses.
+    pub du_visc: f64,
     /// The largest signal velocity over the particle's pairs (at least
     /// 2 c_a), for the Courant condition.
     pub v_sig: f64,
@@ -194,6 +199,7 @@ fn particle_force<K: Kernel, B: Boundary>(
     let (beta, alpha_u) = (visc.beta, visc.conductivity);
     let mut acc = [[0.0; LANES]; 3];
     let mut du = [0.0; LANES];
+    let mut dq = [0.0; LANES];
     let mut vsig = [2.0 * ca; LANES];
     let mut pairs = 0u32;
     let n = g.idx.len();
@@ -227,7 +233,9 @@ fn particle_force<K: Kernel, B: Boundary>(
             let alpha = 0.25 * (alpha_a + g.alpha[j]) * (bal_a + g.bal[j]);
             let pi = -0.5 * alpha * vs * w / rho_bar;
             fp += pi * dwbar;
-            e += 0.5 * pi * dwbar * vdx;
+            let q = 0.5 * pi * dwbar * vdx;
+            e += q;
+            dq[l] += m * q;
             vsig[l] = vsig[l].max(vs);
         } else {
             vsig[l] = vsig[l].max(cc);
@@ -245,6 +253,7 @@ fn particle_force<K: Kernel, B: Boundary>(
     ForceOut {
         acc: [sum(acc[0]), sum(acc[1]), sum(acc[2])],
         du_dt: sum(du),
+        du_visc: sum(dq),
         v_sig: vsig.iter().copied().fold(0.0, f64::max),
         pairs,
     }
