@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Analyse a protostellar collapse run (Boss & Bodenheimer 1979 rotating cloud).
 
-    analyse_collapse.py DIR [--out PLOTDIR] [--times 1.2 1.3 ...] [--json]
+    analyse_collapse.py DIR [--out PLOTDIR] [--times 1.2 1.3 ...] [--report FILE]
+                        [--summary] [--json]
 
 DIR holds ``snapshot_NNNN.hdf5`` and ``diagnostics.csv``. Units come from the
 snapshot's ``/Units`` group (``UnitLength_in_cm``, ``UnitMass_in_g``,
@@ -24,7 +25,10 @@ Importable pieces (a *snapshot* is a path or the dict of :func:`load_snapshot`):
 - :func:`dense_gas_axes` -- principal rms axes of the dense gas in the x-y plane;
 - :func:`dense_groups` -- connected groups of particles above a density
   threshold (a and b linked when |r_ab| < link (H_a + H_b)/2);
-- :func:`analyse_snapshot`, :func:`analyse_run`, :func:`report`, :func:`plot_all`.
+- :func:`mark_snapshot` -- the snapshot written when the peak density first
+  passed a density (the scene's ``output.snapshot_densities_g_cm3``);
+- :func:`analyse_snapshot`, :func:`analyse_run`, :func:`report`, :func:`summary`,
+  :func:`plot_snapshot`, :func:`plot_diagnostics`.
 
 Plots (``--out``): ``face_on_NNNN.png`` / ``edge_on_NNNN.png`` (log column
 density in g/cm^2), ``peak_density.png``, ``partition_of_unity.png``,
@@ -80,7 +84,8 @@ def _group_float(f, group, key, default):
 
 
 def load_snapshot(path) -> dict:
-    """Particle arrays, time, units and the cloud's rho0 and t_ff."""
+    """Particle arrays, time, units, the cloud's rho0 and t_ff, and the scene's
+    neighbour number, stop density and density marks (g/cm^3)."""
     with h5py.File(path, "r") as f:
         g = f["PartType0"]
         snap = {"path": str(path),
@@ -101,6 +106,12 @@ def load_snapshot(path) -> dict:
         g_const = _group_float(f, "Units", "GravitationalConstant", 1.0)
         cloud_m = _group_float(f, "Parameters", "initial_conditions.cloud_mass_g", None)
         cloud_r = _group_float(f, "Parameters", "initial_conditions.cloud_radius_cm", None)
+        snap["n_neighbours"] = _group_float(f, "Parameters", "sph.neighbours.n", float("nan"))
+        snap["stop_density_g_cm3"] = _group_float(f, "Parameters",
+                                                  "time.stop_density_g_cm3", None)
+        params = f["Parameters"].attrs if "Parameters" in f else {}
+        marks = params.get("output.snapshot_densities_g_cm3", [])
+        snap["density_marks_g_cm3"] = [float(m) for m in np.ravel(marks)]
     if cloud_m is not None and cloud_r is not None:
         rho0 = (cloud_m / mass) / (4.0 / 3.0 * math.pi * (cloud_r / length) ** 3)
     else:
@@ -425,6 +436,12 @@ def analyse_run(directory, t_ff: float, density_unit: float,
     etot = _column(sync, "e_tot")
     if etot is not None and etot[0] != 0:
         out["max_de"] = float(np.max(np.abs(etot - etot[0]) / abs(etot[0])))
+        # The heat viscosity made (lost by a barotropic gas): e_tot + e_visc
+        # is the budget that should hold.
+        visc = _column(sync, "e_visc")
+        if visc is not None:
+            out["viscous_loss"] = float(visc[-1] / abs(etot[0]))
+            out["max_budget"] = float(np.max(np.abs(etot + visc - etot[0]) / abs(etot[0])))
     rho = _column(rows, "rho_max")
     table = []
     if rho is not None:
@@ -463,6 +480,70 @@ def report(snapshots: list[dict], run: dict | None) -> str:
         lines.append("peak density:  t/t_ff   rho_max[code]   rho_max[g/cm3]")
         for p in run["peak_density"]:
             lines.append(f"               {p['t_tff']:6.3f}  {p['rho_max']:12.5g}   {p['rho_max_g_cm3']:.4e}")
+    return "\n".join(lines)
+
+
+def peak_density_g_cm3(snapshot) -> float:
+    """The snapshot's peak density in g/cm^3."""
+    s = _snap(snapshot)
+    return float(s["rho"].max()) * s["units"]["density_g_cm3"]
+
+
+def mark_snapshot(snapshots, mark_g_cm3: float):
+    """The snapshot written when the peak density first passed *mark_g_cm3*:
+    the first of *snapshots* (in time order) whose peak density is at or
+    above it, as a dict of :func:`load_snapshot`; None when there is none."""
+    for snapshot in snapshots:
+        s = _snap(snapshot)
+        if peak_density_g_cm3(s) >= mark_g_cm3:
+            return s
+    return None
+
+
+def summary(snaps: list[dict], results: list[dict], run: dict | None = None) -> str:
+    """A few lines on a collapse run: its size and end, then at the snapshot of
+    each density mark (the scene's ``output.snapshot_densities_g_cm3``) and at
+    the last snapshot the m = 2 symmetry error, the dense-gas axes, the dense
+    groups, and the angular momentum error. *results* are the
+    :func:`analyse_snapshot` figures of *snaps*."""
+    first, last = snaps[0], results[-1]
+    by_path = {r["path"]: r for r in results}
+    rows = []
+    for mark in first["density_marks_g_cm3"]:
+        s = mark_snapshot(snaps, mark)
+        if s is not None:
+            rows.append((f"first > {mark:.0e}", by_path[s["path"]]))
+    if not rows or rows[-1][1] is not last:
+        rows.append(("last snapshot", last))
+    stop, reached = first["stop_density_g_cm3"], ""
+    if stop is not None:
+        passed = "reached" if last["rho_max_g_cm3"] >= stop else "not reached"
+        reached = f"; stop density {stop:.0e} g/cm3 {passed}"
+    lines = [f"collapse of N = {len(first['mass'])} particles, n = {first['n_neighbours']:g}: "
+             f"t = {last['t_tff']:.3f} t_ff, peak density {last['rho_max_g_cm3']:.3e} g/cm3 = "
+             f"{last['rho_max'] / first['rho0']:.2e} rho0{reached}",
+             "                   t/t_ff  rho_max[g/cm3]  m=2 sym.err  bar: major/minor "
+             "(rms, gas > 1% of peak); dense groups"]
+    for label, r in rows:
+        ax = r["axes"]
+        lines.append(f"{label:<17} {r['t_tff']:6.3f}  {r['rho_max_g_cm3']:.3e}  "
+                     f"{r['symmetry_error']:10.2e}   {ax['ratio']:5.2f} "
+                     f"({ax['major'] * r['au']:.0f} x {ax['minor'] * r['au']:.0f} AU, "
+                     f"{ax['angle_deg']:+.0f} deg)")
+        for g in r["groups"]:
+            masses = ", ".join(f"{m:.4f}" for m in g["masses_msun"])
+            seps = ", ".join(f"{d:.0f}" for d in g["separations_au"])
+            lines.append(f"{'':<20}groups above {g['threshold'] * r['density_unit']:.1e} g/cm3: "
+                         f"{g['count']}" + (f", masses {masses} Msun" if masses else "")
+                         + (f", separations {seps} AU" if seps else ""))
+    if run:
+        lines.append(f"angular momentum: max |dLz/Lz| = {run.get('max_dlz', float('nan')):.2e} "
+                     f"over {run['rows']} steps; energy: max |dE/E| = "
+                     f"{run.get('max_de', float('nan')):.2e} (synchronised rows; barotropic "
+                     "gas loses its viscous heat)"
+                     + (f"; viscous heat {run['viscous_loss']:.2e} |E0|, budget "
+                        f"e_tot + e_visc to {run['max_budget']:.2e}"
+                        if "max_budget" in run else ""))
     return "\n".join(lines)
 
 
@@ -546,6 +627,9 @@ def plot_diagnostics(directory, out: Path, t_ff: float, density_unit: float) -> 
         col = _column(sync, key)
         if col is not None:
             a1.plot(ts, col, label=label)
+    visc, etot = _column(sync, "e_visc"), _column(sync, "e_tot")
+    if visc is not None and etot is not None:
+        a1.plot(ts, etot + visc, "k--", label="total + viscous heat")
     a1.set_ylabel("energy [code]")
     a1.legend(fontsize=8)
     a1.set_title("energies (synchronised rows) and angular momentum")
@@ -593,6 +677,11 @@ def main(argv=None) -> int:
                          "max(100 rho0, f rho_max) per snapshot for f in --group-fractions)")
     ap.add_argument("--group-fractions", type=float, nargs="+", default=[0.01, 0.1, 0.5],
                     metavar="F")
+    ap.add_argument("--report", metavar="FILE",
+                    help="write the per-snapshot report to FILE instead of printing it")
+    ap.add_argument("--summary", action="store_true",
+                    help="print a short summary (at each density mark and the last "
+                         "snapshot: symmetry, bar axes, dense groups)")
     ap.add_argument("--json", action="store_true", help="print a JSON object as the last line")
     args = ap.parse_args(argv)
 
@@ -612,7 +701,12 @@ def main(argv=None) -> int:
     run = None
     if (directory / "diagnostics.csv").is_file():
         run = analyse_run(directory, first["t_ff"], first["units"]["density_g_cm3"])
-    print(report(results, run))
+    text = report(results, run)
+    if args.report:
+        Path(args.report).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.report).write_text(text + "\n")
+    else:
+        print(text)
 
     if args.out:
         out = Path(args.out)
@@ -632,6 +726,8 @@ def main(argv=None) -> int:
             written += plot_diagnostics(directory, out, first["t_ff"],
                                         first["units"]["density_g_cm3"])
         print(f"plots written to {out}: " + ", ".join(p.name for p in written))
+    if args.summary:
+        print(summary(snaps, results, run))
     if args.json:
         print(json.dumps(_clean({"snapshots": results, "run": run})))
     return 0

@@ -198,3 +198,36 @@ def test_cli_writes_the_plots(tmp_path):
                                                      rel=1e-6)
     assert result["run"]["synchronised_rows"] == 10
     assert "max |dLz/Lz|" in proc.stdout
+
+
+def test_density_marks_and_the_summary(tmp_path):
+    """The snapshot of a density mark is the first at or above it; --summary
+    prints a row for each mark that was passed (and the last snapshot when it
+    is no mark's), --report writes the per-snapshot table to a file."""
+    import h5py
+    run = tmp_path / "run"
+    fake_run(run)                       # peak densities 1.6e-14 and 3.2e-14 g/cm3
+    marks = [5e-15, 2e-14, 1e-12]
+    for path in ct.snapshot_paths(run):
+        with h5py.File(path, "a") as f:
+            params = f.create_group("Parameters")
+            params.attrs["output.snapshot_densities_g_cm3"] = marks
+            params.attrs["time.stop_density_g_cm3"] = 1e-12
+            params.attrs["sph.neighbours.n"] = 64.0
+    snaps = [ac.load_snapshot(p) for p in ct.snapshot_paths(run)]
+    assert snaps[0]["density_marks_g_cm3"] == marks
+    assert snaps[0]["stop_density_g_cm3"] == 1e-12 and snaps[0]["n_neighbours"] == 64
+    assert ac.mark_snapshot(snaps, 5e-15)["path"] == snaps[0]["path"]
+    assert ac.mark_snapshot(snaps, 2e-14)["path"] == snaps[1]["path"]
+    assert ac.mark_snapshot(snaps, 1e-12) is None
+    report = tmp_path / "report.txt"
+    proc = subprocess.run([sys.executable, str(SCRIPT), str(run), "--report", str(report),
+                           "--summary"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    out = proc.stdout
+    assert "N = 3000 particles, n = 64" in out
+    assert "stop density 1e-12 g/cm3 not reached" in out
+    assert "first > 5e-15" in out and "first > 2e-14" in out
+    assert "first > 1e-12" not in out and "last snapshot" not in out
+    assert "max |dLz/Lz|" in out
+    assert "snapshot_0001.hdf5" in report.read_text() and "snapshot_0001.hdf5" not in out
