@@ -196,7 +196,12 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             key_split: self.split.bounds.clone(),
             block_work: Vec::new(),
             viscous_heat: Vec::new(),
-            scene_path: loaded.path.display().to_string(),
+            // Absolute, so that a restart from another folder finds the
+            // files the scene names beside it.
+            scene_path: std::fs::canonicalize(&loaded.path)
+                .unwrap_or_else(|_| loaded.path.clone())
+                .display()
+                .to_string(),
             scene_text: loaded.text.clone(),
             scene_sets: loaded.sets.clone(),
         };
