@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import csv
 import os
+import shlex
 import shutil
 import signal
 import subprocess
@@ -43,9 +44,7 @@ WALL = ("wall_",)
 
 
 def mpirun(ranks: int) -> list[str]:
-    exe = shutil.which("mpirun")
-    assert exe, "mpirun not found (scripts/setup installs mpich)"
-    return [exe, "-n", str(ranks)] if ranks > 1 else []
+    return shlex.split(ct.mpirun_prefix(ranks) or "")
 
 
 def run_argv(out: Path, ranks: int = 2, sets=SETS) -> list[str]:

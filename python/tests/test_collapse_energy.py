@@ -8,18 +8,14 @@ run to a peak density of 1e-14 g/cm³ under ``mpirun -n 2``, ~15 s."""
 
 from __future__ import annotations
 
-import shutil
-
 import consph_tools as ct
 
 SCENE = ct.REPO / "problems" / "boss_bodenheimer.toml"
 
 
 def test_viscous_heat_accounts_for_the_energy_a_barotropic_collapse_loses(tmp_path):
-    mpirun = shutil.which("mpirun")
-    assert mpirun, "mpirun not found (scripts/setup installs mpich)"
     sets = {"initial_conditions.n_particles": 4000, "time.stop_density_g_cm3": 1e-14}
-    ct.run(SCENE, tmp_path, sets, threads=1, mpirun=f"{mpirun} -n 2", timeout=600)
+    ct.run(SCENE, tmp_path, sets, threads=1, mpirun=ct.mpirun_prefix(2), timeout=600)
     rows = ct.synchronised_rows(ct.read_diagnostics(tmp_path / "diagnostics.csv"))
     e0 = rows[0]["e_tot"]
     drop = max(abs(r["e_tot"] - e0) for r in rows) / abs(e0)

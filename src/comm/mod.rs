@@ -117,6 +117,13 @@ impl Comm {
         out
     }
 
+    /// Runs `f` on rank 0 alone (file work that one process does for all)
+    /// and makes every rank agree on its result ([`all_ok`](Self::all_ok)).
+    pub fn root_ok(&self, f: impl FnOnce() -> Result<(), String>) -> Result<(), String> {
+        let local = if self.is_root() { f() } else { Ok(()) };
+        self.all_ok(local)
+    }
+
     /// Makes every rank agree on failure: if any rank holds an error, every
     /// rank returns the error of the lowest failing rank (its message is
     /// broadcast), so no rank goes on to wait for one that stopped.

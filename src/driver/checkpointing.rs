@@ -89,11 +89,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         // Rank 0 writes the diagnostics; a failure there stops every rank.
         let path = opts.out_dir.join("diagnostics.csv");
         let mut csv = None;
-        let opened = match comm.is_root() {
-            true => DiagnosticsCsv::resume(&path, st.step).map(|c| csv = Some(c)),
-            false => Ok(()),
-        };
-        comm.all_ok(opened)?;
+        comm.root_ok(|| DiagnosticsCsv::resume(&path, st.step).map(|c| csv = Some(c)))?;
         if opts.verbose {
             eprintln!(
                 "restarted from {} at step {}, t = {:.6e}{}",
@@ -113,14 +109,14 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         sim.run_on(csv, progress, RunSummary::default())
     }
 
-    /// After a step: writes a checkpoint when one is due, and returns the
-    /// stop signal's name when the run must end here. The ranks agree on
-    /// both in one reduction.
+    /// After a step: writes a checkpoint when one is due, and returns true
+    /// when a stop signal ends the run here. The ranks agree on both in one
+    /// reduction.
     pub(super) fn checkpoint_if_due(
         &mut self,
         saving: &mut Saving,
         progress: &Progress,
-    ) -> Result<Option<&'static str>, String> {
+    ) -> Result<bool, String> {
         let by_time =
             self.comm.is_root() && saving.every.is_some_and(|d| saving.last.elapsed() >= d);
         let local = signals::signal_number() << 1 | by_time as u64;
@@ -130,12 +126,12 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             .every_steps
             .is_some_and(|k| self.step.is_multiple_of(k));
         if signal == 0 && agreed & 1 == 0 && !by_steps {
-            return Ok(None);
+            return Ok(false);
         }
         self.write_checkpoint(progress)?;
         saving.last = Instant::now();
         if signal == 0 {
-            return Ok(None);
+            return Ok(false);
         }
         let name = signals::signal_name(signal);
         if self.comm.is_root() {
@@ -147,7 +143,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
                 self.opts.out_dir.display()
             );
         }
-        Ok(Some(name))
+        Ok(true)
     }
 
     /// A new run into a folder that holds an earlier run's checkpoint
@@ -155,12 +151,11 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
     /// restart from it would mix the two runs.
     pub(super) fn remove_earlier_checkpoint(&self) -> Result<(), String> {
         let path = checkpoint_path(&self.opts.out_dir);
-        let removed = match self.comm.is_root() && path.exists() {
+        self.comm.root_ok(|| match path.exists() {
             true => std::fs::remove_file(&path)
                 .map_err(|e| format!("cannot remove the earlier run's {}: {e}", path.display())),
             false => Ok(()),
-        };
-        self.comm.all_ok(removed)
+        })
     }
 
     /// Writes `checkpoint/checkpoint.h5` into the output folder, timed as
@@ -168,14 +163,10 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
     fn write_checkpoint(&mut self, progress: &Progress) -> Result<(), String> {
         let t = Instant::now();
         let path = checkpoint_path(&self.opts.out_dir);
-        let made = match self.comm.is_root() {
-            true => path
-                .parent()
-                .map_or(Ok(()), std::fs::create_dir_all)
-                .map_err(|e| format!("cannot create {}: {e}", path.display())),
-            false => Ok(()),
-        };
-        self.comm.all_ok(made)?;
+        self.make_dir(
+            path.parent().expect("a file in a folder"),
+            "checkpoint folder",
+        )?;
         let loaded = &self.plan.loaded;
         let state = RunState {
             step: self.step,

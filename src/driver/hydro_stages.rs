@@ -259,9 +259,16 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
             params: &self.plan.params,
             gravity: self.plan.gravity.is_some(),
         };
-        let written = self.make_out_dir().and_then(|()| {
-            crate::io::snapshot::write_snapshot_ranks(self.comm, &path, &self.particles(), &meta)
-        });
+        let written = self
+            .make_dir(&self.opts.out_dir, "output folder")
+            .and_then(|()| {
+                crate::io::snapshot::write_snapshot_ranks(
+                    self.comm,
+                    &path,
+                    &self.particles(),
+                    &meta,
+                )
+            });
         match written {
             Ok(()) => format!("{msg}; the state is in {}", path.display()),
             Err(e) => format!("{msg}; the emergency snapshot failed too: {e}"),

@@ -10,12 +10,13 @@ use std::path::Path;
 /// writes its slab, rows in the generator's or the input file's order).
 pub fn write_initial_conditions(plan: &RunPlan, comm: &Comm, out: &Path) -> Result<(), String> {
     let init = initial_particles(plan, comm)?;
-    let r = match out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        Some(dir) if comm.is_root() => std::fs::create_dir_all(dir)
-            .map_err(|e| format!("cannot create folder {}: {e}", dir.display())),
-        _ => Ok(()),
-    };
-    comm.all_ok(r)?;
+    comm.root_ok(
+        || match out.parent().filter(|d| !d.as_os_str().is_empty()) {
+            Some(dir) => std::fs::create_dir_all(dir)
+                .map_err(|e| format!("cannot create folder {}: {e}", dir.display())),
+            None => Ok(()),
+        },
+    )?;
     let meta = SnapshotMeta {
         time: 0.0,
         sim_box: &init.sim_box,

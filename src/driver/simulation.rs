@@ -71,8 +71,6 @@ pub struct RunSummary {
     pub steps: u64,
     /// Wall seconds per stage, over the whole run.
     pub timers: Timers,
-    /// The stop signal that ended the run early, after a checkpoint.
-    pub stopped_by: Option<&'static str>,
 }
 
 /// Where the run loop is: saved in a checkpoint, with the particles.
@@ -266,8 +264,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             summary = self.step(&mut csv, &mut progress)?;
             bar.set_position((1000.0 * self.time / time.end).round() as u64);
             bar.set_message(format!("step {} t = {:.4e}", self.step, self.time));
-            if let Some(signal) = self.checkpoint_if_due(&mut saving, &progress)? {
-                summary.stopped_by = Some(signal);
+            if self.checkpoint_if_due(&mut saving, &progress)? {
                 break;
             }
         }
@@ -517,14 +514,13 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             work,
             steps: self.step,
             timers: Timers::default(),
-            stopped_by: None,
         })
     }
 
     /// Snapshot `index` into the output folder, timed as `io`.
     fn write_snapshot(&mut self, index: usize) -> Result<(), String> {
         let t = Instant::now();
-        self.make_out_dir()?;
+        self.make_dir(&self.opts.out_dir, "output folder")?;
         self.snapshot(index)?;
         self.timers.add("io", t.elapsed().as_secs_f64());
         Ok(())
@@ -541,15 +537,13 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         p
     }
 
-    /// Creates the output folder (rank 0), agreed by every rank.
-    fn make_out_dir(&self) -> Result<(), String> {
-        let dir = &self.opts.out_dir;
-        let made = match self.comm.is_root() {
-            true => std::fs::create_dir_all(dir)
-                .map_err(|e| format!("cannot create output folder {}: {e}", dir.display())),
-            false => Ok(()),
-        };
-        self.comm.all_ok(made)
+    /// Creates folder `dir` (rank 0; `what` names it in the error),
+    /// agreed by every rank.
+    fn make_dir(&self, dir: &std::path::Path, what: &str) -> Result<(), String> {
+        self.comm.root_ok(|| {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| format!("cannot create {what} {}: {e}", dir.display()))
+        })
     }
 
     /// Keys over the global box; new key ranges when the last step's work
