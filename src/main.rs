@@ -52,6 +52,16 @@ enum Command {
         #[command(flatten)]
         scene: SceneArgs,
     },
+    /// The accuracy of the scene's correction (`sph.correction`) on its
+    /// initial particles: interpolation errors of a linear, a quadratic and
+    /// a sine function and their gradients, and σ(M0); one rank.
+    Interpolate {
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// Append the rows to this CSV file (written with a header when new).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Write a scene's initial conditions only.
     Ic {
         #[command(flatten)]
@@ -161,6 +171,16 @@ fn execute(cli: Cli, comm: &Comm) -> Result<(), String> {
             let plan = resolve_plan(load_scene(&scene.scene, &scene.sets)?)?;
             if comm.is_root() {
                 print!("{}", plan.describe(comm.size(), threads));
+            }
+            Ok(())
+        }
+        Command::Interpolate { scene, out } => {
+            let plan = resolve_plan(load_scene(&scene.scene, &scene.sets)?)?;
+            let report = consph::driver::interpolate(&plan, comm)?;
+            let rows = consph::driver::interpolation_csv(&plan, &report);
+            print!("{}", rows.join("\n") + "\n");
+            if let Some(path) = out {
+                consph::driver::append_interpolation_csv(&path, &rows)?;
             }
             Ok(())
         }

@@ -7,6 +7,7 @@
 
 use super::BenchArgs;
 use crate::domain::{build_groups, sort_order};
+use crate::hydro::correction::NoCorrection;
 use crate::hydro::density::{first_guess, solve_density, DensityParams};
 use crate::hydro::force::{hydro_forces, ViscosityParams};
 use crate::hydro::partition_of_unity::partition_of_unity;
@@ -92,7 +93,17 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
         let search_s = t.elapsed().as_secs_f64();
         assert!(found > 0);
         let t = Instant::now();
-        let out = hydro_forces::<WendlandC4, _>(&bnd, &p, &groups, &all, &scatter, &visc, 0.0, &());
+        let out = hydro_forces::<WendlandC4, _, NoCorrection>(
+            &bnd,
+            &p,
+            &groups,
+            &all,
+            &scatter,
+            &visc,
+            0.0,
+            &[],
+            &(),
+        );
         let force_s = t.elapsed().as_secs_f64();
         let pairs: u64 = out.iter().map(|f| f.pairs as u64).sum();
         println!(

@@ -137,3 +137,41 @@ fn relaxed<B: Boundary>(
         }
     }
 }
+
+/// `consph interpolate`: the accuracy of the scene's correction on its
+/// initial particles (one rank).
+pub fn interpolate(plan: &RunPlan, comm: &Comm) -> Result<super::InterpolationReport, String> {
+    if comm.size() > 1 {
+        return Err(format!(
+            "consph interpolate runs on one rank ({} given): it measures one particle set",
+            comm.size()
+        ));
+    }
+    let init = initial_particles(plan, comm)?;
+    let opts = RunOptions {
+        out_dir: std::path::PathBuf::new(),
+        verbose: false,
+    };
+    let b = init.sim_box;
+    macro_rules! go {
+        ($K:ty, $bnd:expr) => {{
+            let mut sim = Simulation::<$K, _>::new(plan, comm, &opts, init, $bnd);
+            crate::with_correction!(plan.loaded.scene.sph.correction, C => sim.interpolation::<C>())
+        }};
+    }
+    macro_rules! by_boundary {
+        ($K:ty) => {
+            if b.periodic {
+                go!($K, Periodic { size: b.size })
+            } else {
+                go!($K, Open)
+            }
+        };
+    }
+    match plan.loaded.scene.sph.kernel {
+        KernelKind::WendlandC2 => by_boundary!(WendlandC2),
+        KernelKind::WendlandC4 => by_boundary!(WendlandC4),
+        KernelKind::WendlandC6 => by_boundary!(WendlandC6),
+        KernelKind::CubicSpline => by_boundary!(CubicSpline),
+    }
+}

@@ -6,11 +6,13 @@
 
 use super::Simulation;
 use crate::eos::Eos;
+use crate::hydro::correction::Correction;
 use crate::hydro::force::{hydro_forces, ViscosityParams};
 use crate::integrate::limiter::neighbour_limits;
 use crate::integrate::Stepping;
 use crate::kernel::Kernel;
 use crate::neighbours::{Boundary, NeighbourTree, ScatterTree};
+use crate::with_correction;
 use std::time::Instant;
 
 /// The Balsara switch's floor against division by zero, ε c / H.
@@ -124,7 +126,9 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
             (true, Some(g)) => 0.5 * g.g_const,
             _ => 0.0,
         };
-        let out = hydro_forces::<K, B>(
+        let kind = self.plan.loaded.scene.sph.correction().kind;
+        let corr = &self.correction.built.data;
+        let out = with_correction!(kind, C => hydro_forces::<K, B, C>(
             &self.bnd,
             &self.parts,
             &groups,
@@ -132,8 +136,9 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
             scatter,
             visc,
             zeta_factor,
+            if C::WIDTH == 0 { &[] } else { corr },
             &bar,
-        );
+        ));
         bar.finish_and_clear();
         let courant = self.plan.loaded.scene.time.courant;
         let energy = self

@@ -10,12 +10,15 @@ mod restart;
 mod setup;
 mod simulation;
 
-pub use dispatch::run;
+pub use dispatch::{interpolate, run};
 pub use initial_conditions::write_initial_conditions;
 pub use output::Work;
 pub use restart::{restart_plan, RestartArgs};
 pub use setup::{global_bounding, initial_particles, InitialState};
-pub use simulation::{RunSummary, Simulation};
+pub use simulation::{
+    append_interpolation_csv, interpolation_csv, InterpolationReport, InterpolationRow, RunSummary,
+    Simulation,
+};
 
 use std::path::PathBuf;
 

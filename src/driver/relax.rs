@@ -8,6 +8,7 @@
 
 use super::Simulation;
 use crate::eos::Eos;
+use crate::hydro::correction::CorrectionKind;
 use crate::hydro::force::ViscosityParams;
 use crate::kernel::Kernel;
 use crate::neighbours::Boundary;
@@ -32,6 +33,9 @@ pub fn relaxation_plan(plan: &RunPlan) -> RunPlan {
         viscosity: ViscosityParams::default(),
     });
     p.gravity = None;
+    // The glass is the uncorrected kernel's: a correction is measured on
+    // it, not built into it.
+    p.loaded.scene.sph.correction = CorrectionKind::None;
     p
 }
 
@@ -49,6 +53,7 @@ pub fn star_relaxation_plan(plan: &RunPlan, k: f64, gamma: f64) -> Result<RunPla
         eos: Eos::Polytropic { k, gamma },
         viscosity: ViscosityParams::default(),
     });
+    p.loaded.scene.sph.correction = CorrectionKind::None;
     Ok(p)
 }
 

@@ -20,6 +20,7 @@ use crate::diagnostics::{conserved, pou_stats, Conserved, DiagnosticsCsv, PouSta
 use crate::domain::{
     balanced_split, build_groups, curve_key, migrate, sort_order, Group, Halo, KeySplit,
 };
+use crate::hydro::correction::CorrectionKind;
 use crate::hydro::density::DensityReport;
 use crate::hydro::partition_of_unity::partition_of_unity;
 use crate::io::snapshot::{snapshot_path, write_snapshot_ranks, SnapshotMeta};
@@ -27,6 +28,7 @@ use crate::kernel::Kernel;
 use crate::neighbours::{Boundary, NeighbourTree, SimBox};
 use crate::particles::{check_coincident, Particles};
 use crate::scene::RunPlan;
+use crate::with_correction;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::io::IsTerminal;
@@ -35,6 +37,8 @@ use std::time::Instant;
 
 #[path = "checkpointing.rs"]
 mod checkpointing;
+#[path = "correction_stage.rs"]
+mod correction_stage;
 #[path = "density_marks.rs"]
 mod density_marks;
 #[path = "density_stage.rs"]
@@ -43,13 +47,19 @@ mod density_stage;
 mod gravity_stage;
 #[path = "hydro_stages.rs"]
 mod hydro_stages;
+#[path = "interpolation.rs"]
+mod interpolation;
 #[path = "relax.rs"]
 mod relax;
 #[path = "time_steps.rs"]
 mod time_steps;
 
 use checkpointing::Saving;
+use correction_stage::CorrectionState;
 use density_marks::DensityMarks;
+pub use interpolation::{
+    append_interpolation_csv, interpolation_csv, InterpolationReport, InterpolationRow,
+};
 use time_steps::Clock;
 
 pub use relax::{relaxation_plan, star_relaxation_plan, RELAX_STEPS};
@@ -133,6 +143,8 @@ pub struct Simulation<'a, K: Kernel, B: Boundary> {
     total: Timers,
     time: f64,
     step: u64,
+    /// The consistency correction's state within a step.
+    correction: CorrectionState,
     _kernel: PhantomData<K>,
 }
 
@@ -145,6 +157,8 @@ struct Computed {
     work: u64,
     /// Gravity interactions (accepted nodes and particle pairs).
     gravity: u64,
+    /// Active particles whose correction matrix was ill conditioned.
+    fallbacks: u64,
 }
 
 /// The decomposition's figures of one step, on this rank.
@@ -200,6 +214,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             dt_target: Vec::new(),
             heating: Vec::new(),
             viscous_heat: 0.0,
+            correction: CorrectionState::default(),
             woken: 0,
             n_active: 0,
             block_work: 0,
@@ -380,6 +395,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
                 pou: PouStats::not_computed(),
                 work: 0,
                 gravity,
+                fallbacks: 0,
             });
         }
 
@@ -389,16 +405,23 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         let halo_time = self.timers.get("halo") + self.timers.get("tree");
         self.timers
             .add("density", t.elapsed().as_secs_f64() - halo_time);
+        let correction = self.plan.loaded.scene.sph.correction().kind;
+        let shepard_pairs = match correction.shepard() {
+            true => self.shepard_stage(&tree),
+            false => 0,
+        };
         let Some(hydro) = self.plan.hydro.as_ref() else {
             let t = Instant::now();
             let pou_pairs = self.partition_of_unity::<false, false>(&tree);
+            self.shepard_m0();
             let pou = self.pou_stats();
             self.timers.add("pou", t.elapsed().as_secs_f64());
             return Ok(Computed {
                 density,
                 pou,
-                work: density.pair_interactions + pou_pairs,
+                work: density.pair_interactions + shepard_pairs + pou_pairs,
                 gravity: 0,
+                fallbacks: 0,
             });
         };
         let t = Instant::now();
@@ -411,10 +434,12 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             true => self.partition_of_unity::<true, true>(&tree),
             false => self.partition_of_unity::<true, false>(&tree),
         };
-        drop(tree);
+        self.shepard_m0();
         self.viscosity_switch(&hydro.viscosity);
         let pou = self.pou_stats();
         self.timers.add("pou", t.elapsed().as_secs_f64());
+        let corr_pairs = with_correction!(correction, C => self.correction_stage::<C>(&tree));
+        drop(tree);
         let t = Instant::now();
         let force_pairs = self.forces(&scatter, &hydro.viscosity);
         self.timers.add("force", t.elapsed().as_secs_f64());
@@ -426,8 +451,9 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         Ok(Computed {
             density,
             pou,
-            work: density.pair_interactions + pou_pairs + force_pairs,
+            work: density.pair_interactions + shepard_pairs + pou_pairs + corr_pairs + force_pairs,
             gravity,
+            fallbacks: self.correction.built.fallbacks,
         })
     }
 
@@ -479,10 +505,18 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
                 .hydro
                 .is_some()
                 .then(|| self.comm.sum_f64(self.viscous_heat));
+            let fallbacks = self.comm.sum_u64(c.fallbacks);
+            let shepard_steps = (self.plan.loaded.scene.sph.correction().kind
+                == CorrectionKind::ConsistentShepard)
+                .then_some(self.correction.shepard_steps);
             if self.comm.is_root() {
                 let mut row = diagnostics_row(self.step, self.time, dt, &cons, &c.pou, &work);
                 if let Some(heat) = viscous_heat {
                     row.push(("e_visc".into(), heat));
+                }
+                row.push(("correction_fallbacks".into(), fallbacks as f64));
+                if let Some(steps) = shepard_steps {
+                    row.push(("shepard_iterations".into(), steps as f64));
                 }
                 if let Some((counts, active)) = bins {
                     row.push(("n_active".into(), active as f64));

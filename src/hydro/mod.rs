@@ -2,6 +2,7 @@
 //! the partition-of-unity pass. Pair functions here are pure: positions, H
 //! and weights in, sums out; no MPI, no allocation in the inner loops.
 
+pub mod correction;
 pub mod density;
 pub mod force;
 pub mod params;

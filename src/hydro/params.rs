@@ -1,5 +1,7 @@
-//! `[sph]`: the kernel, the neighbour number and the h solve.
+//! `[sph]`: the kernel, the neighbour number, the h solve and the
+//! consistency correction.
 
+use crate::hydro::correction::{CorrectionKind, CorrectionParams};
 use crate::kernel::KernelKind;
 use crate::neighbours::NeighbourParams;
 use serde::{Deserialize, Serialize};
@@ -23,6 +25,31 @@ pub struct SphParams {
     /// `[sph.neighbours]`.
     #[serde(default)]
     pub neighbours: NeighbourParams,
+    /// The consistency correction (`hydro::correction`): "none" (default),
+    /// "shepard", "consistent_shepard", "cspm", "fpm", "iad", "iad0",
+    /// "msph", "kgf".
+    #[serde(default)]
+    pub correction: CorrectionKind,
+    /// A particle whose correction matrix has a condition estimate above
+    /// this falls back to the uncorrected gradient (default 1e3; 1e5 for
+    /// MSPH's 10×10 system).
+    #[serde(default)]
+    pub correction_max_condition: Option<f64>,
+    /// Cap on the power steps of consistent Shepard (default 30).
+    #[serde(default = "default_shepard_iterations")]
+    pub shepard_iterations: u32,
+    /// Convergence test of consistent Shepard: max |r_a / λ − 1| of the
+    /// corrected partition of unity (default 1e-6).
+    #[serde(default = "default_shepard_tolerance")]
+    pub shepard_tolerance: f64,
+}
+
+fn default_shepard_iterations() -> u32 {
+    CorrectionParams::default().shepard_iterations
+}
+
+fn default_shepard_tolerance() -> f64 {
+    CorrectionParams::default().shepard_tolerance
 }
 
 fn default_h_tolerance() -> f64 {
@@ -40,13 +67,49 @@ impl Default for SphParams {
             h_tolerance: default_h_tolerance(),
             group_size: default_group_size(),
             neighbours: NeighbourParams::default(),
+            correction: CorrectionKind::default(),
+            correction_max_condition: None,
+            shepard_iterations: default_shepard_iterations(),
+            shepard_tolerance: default_shepard_tolerance(),
         }
     }
 }
 
 impl SphParams {
+    /// The resolved correction.
+    pub fn correction(&self) -> CorrectionParams {
+        CorrectionParams {
+            kind: self.correction,
+            max_condition: self
+                .correction_max_condition
+                .unwrap_or(self.correction.default_max_condition()),
+            shepard_iterations: self.shepard_iterations,
+            shepard_tolerance: self.shepard_tolerance,
+        }
+    }
+
     /// Checks the values that do not depend on the particles.
     pub fn validate(&self) -> Result<(), String> {
+        if let Some(k) = self.correction_max_condition {
+            if !(k >= 1.0 && k.is_finite()) {
+                return Err(format!(
+                    "sph.correction_max_condition = {k}: must be a finite number ≥ 1 \
+                     (κ₁ of any matrix is at least 1)"
+                ));
+            }
+        }
+        if !(1..=1000).contains(&self.shepard_iterations) {
+            return Err(format!(
+                "sph.shepard_iterations = {}: must lie in [1, 1000]",
+                self.shepard_iterations
+            ));
+        }
+        if !(self.shepard_tolerance > 0.0 && self.shepard_tolerance <= 0.1) {
+            return Err(format!(
+                "sph.shepard_tolerance = {}: must lie in (0, 0.1]",
+                self.shepard_tolerance
+            ));
+        }
         if !(self.h_tolerance >= 1e-12 && self.h_tolerance <= 0.1) {
             return Err(format!(
                 "sph.h_tolerance = {}: must lie in [1e-12, 0.1] (n_eff is only known to \

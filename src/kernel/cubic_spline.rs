@@ -40,4 +40,14 @@ impl Kernel for CubicSpline {
             outer
         }
     }
+
+    /// f'' = −12 + 36q (q < ½); 12(1−q) (q ≥ ½).
+    #[inline(always)]
+    fn d2f(q: f64) -> f64 {
+        if q < 0.5 {
+            -12.0 + 36.0 * q
+        } else {
+            12.0 * (1.0 - q)
+        }
+    }
 }

@@ -10,6 +10,10 @@
 //!   ∇_a W_ab = σ / H⁵ · df_over_q(q) · (x_a − x_b) needs no division by r,
 //! * ∂W/∂H = −σ / H⁴ · (3 f + q f').
 //!
+//! The second derivative `d2f(q)` = f''(q) serves the second-order
+//! corrections: ∂²W/∂x_i∂x_j = σ/H⁵ [(f'' − f'/q) s_i s_j / r² + f'/q δ_ij]
+//! with s = x_a − x_b.
+//!
 //! Kernels are zero-sized types: the choice is made once, at dispatch, and
 //! the loops are monomorphised.
 
@@ -41,6 +45,9 @@ pub trait Kernel: Copy + Default + Send + Sync + 'static {
 
     /// f'(q) / q, finite for all q ∈ [0, 1].
     fn df_over_q(q: f64) -> f64;
+
+    /// f''(q), for the second-order corrections (MSPH) and their tests.
+    fn d2f(q: f64) -> f64;
 
     /// f'(q).
     #[inline(always)]

@@ -25,4 +25,11 @@ impl Kernel for WendlandC2 {
         let t = 1.0 - q;
         -20.0 * t * t * t
     }
+
+    /// f'' = −20 (1−q)² (1 − 4q).
+    #[inline(always)]
+    fn d2f(q: f64) -> f64 {
+        let t = 1.0 - q;
+        -20.0 * t * t * (1.0 - 4.0 * q)
+    }
 }

@@ -26,4 +26,12 @@ impl Kernel for WendlandC4 {
         let t2 = t * t;
         -(56.0 / 3.0) * t2 * t2 * t * (1.0 + 5.0 * q)
     }
+
+    /// f'' = −(56/3) (1−q)⁴ (1 + 4q − 35q²).
+    #[inline(always)]
+    fn d2f(q: f64) -> f64 {
+        let t = 1.0 - q;
+        let t2 = t * t;
+        -(56.0 / 3.0) * t2 * t2 * (1.0 + q * (4.0 - 35.0 * q))
+    }
 }

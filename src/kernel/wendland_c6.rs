@@ -28,4 +28,12 @@ impl Kernel for WendlandC6 {
         let t4 = t2 * t2;
         -22.0 * t4 * t2 * t * (1.0 + q * (7.0 + q * 16.0))
     }
+
+    /// f'' = −22 (1−q)⁶ (1 + 6q − 15q² − 160q³).
+    #[inline(always)]
+    fn d2f(q: f64) -> f64 {
+        let t = 1.0 - q;
+        let t2 = t * t;
+        -22.0 * t2 * t2 * t2 * (1.0 + q * (6.0 - q * (15.0 + 160.0 * q)))
+    }
 }

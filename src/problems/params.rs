@@ -408,6 +408,13 @@ impl IcParams {
     }
 }
 
+impl Generator {
+    /// The name in scene files.
+    pub fn name(self) -> &'static str {
+        serde_plain(self)
+    }
+}
+
 fn serde_plain(g: Generator) -> &'static str {
     match g {
         Generator::Random => "random",

@@ -5,6 +5,7 @@
 use super::LoadedScene;
 use crate::eos::Eos;
 use crate::gravity::GravityParams;
+use crate::hydro::correction::CorrectionKind;
 use crate::hydro::force::ViscosityParams;
 use crate::io::{flatten_params, ParamValue};
 use crate::neighbours::SimBox;
@@ -31,6 +32,8 @@ pub enum Stage {
     PartitionOfUnity,
     /// Equation of state: pressures and sound speeds.
     Eos,
+    /// The consistency correction (`sph.correction`).
+    Correction,
     /// Hydrodynamic forces (pressure, viscosity, conduction).
     Force,
     /// Self-gravity: the tree (or direct summation) across ranks.
@@ -52,6 +55,7 @@ impl Stage {
             Stage::Density => "density",
             Stage::PartitionOfUnity => "pou",
             Stage::Eos => "eos",
+            Stage::Correction => "correction",
             Stage::Force => "force",
             Stage::Gravity => "gravity",
             Stage::Kick => "kick",
@@ -73,6 +77,10 @@ impl Stage {
             Stage::Density => "per-particle h solve (Newton–bisection) and density by summation",
             Stage::PartitionOfUnity => "M0, its gradient G and first moment M1 per particle",
             Stage::Eos => "pressure and sound speed per particle; ghosts refreshed",
+            Stage::Correction => {
+                "sph.correction: Shepard factors after the density (ρ ← ρ/S), or each \
+                 particle's corrected-gradient matrix after the M0 pass (fallbacks counted)"
+            }
             Stage::Force => {
                 "pressure (grad-h) + viscosity (+ conduction) over r < max(H_a, H_b), du/dt"
             }
@@ -314,10 +322,17 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
     // Gravity with fixed softening and no gas needs no densities.
     if hydro.is_some() || gravity.is_none() {
         pipeline.extend([Stage::Halo, Stage::Tree, Stage::Density]);
+        let correction = s.sph.correction;
+        if correction.shepard() {
+            pipeline.push(Stage::Correction);
+        }
         if hydro.is_some() {
             pipeline.push(Stage::Eos);
         }
         pipeline.push(Stage::PartitionOfUnity);
+        if hydro.is_some() && !correction.shepard() && correction != CorrectionKind::None {
+            pipeline.push(Stage::Correction);
+        }
     }
     if hydro.is_some() {
         pipeline.push(Stage::Force);
@@ -463,6 +478,27 @@ impl RunPlan {
         }
         for st in &self.pipeline {
             let _ = writeln!(s, "  {:<8} {}", st.name(), st.describe());
+        }
+        let c = self.loaded.scene.sph.correction();
+        if c.kind != CorrectionKind::None {
+            let _ = writeln!(
+                s,
+                "correction {} ({}; fallback above κ₁ = {:.0e}{})",
+                c.kind.name(),
+                if c.kind.conservative() {
+                    "conservative pair forces"
+                } else {
+                    "exact for linear P, not momentum-conserving"
+                },
+                c.max_condition,
+                match c.kind {
+                    CorrectionKind::ConsistentShepard => format!(
+                        "; ≤ {} power steps to max |r/λ − 1| ≤ {:e}",
+                        c.shepard_iterations, c.shepard_tolerance
+                    ),
+                    _ => String::new(),
+                }
+            );
         }
         // Density: ~5 h iterations over ~3–5 n candidates each; M0: one pass.
         // Later steps start from the last H: ~2 iterations.

@@ -32,6 +32,7 @@ mod params;
 pub use params::{AlphaSwitch, ViscosityParams};
 
 use crate::domain::Group;
+use crate::hydro::correction::{Correction, Pair, FLAG};
 use crate::kernel::Kernel;
 use crate::math::Vec3;
 use crate::neighbours::{Boundary, ScatterTree};
@@ -71,6 +72,11 @@ struct Gathered {
     norm: Vec<f64>,
     /// f (P / ρ² + G ζ / 2), the factor of the acceleration.
     pf: Vec<f64>,
+    /// f P / ρ² (the non-conservative corrections take the ζ term apart).
+    pt: Vec<f64>,
+    /// The correction's operator of each candidate (`FLAG + C::WIDTH`
+    /// floats), when the scheme reads b's.
+    corr: Vec<f64>,
     c: Vec<f64>,
     rho: Vec<f64>,
     alpha: Vec<f64>,
@@ -80,7 +86,7 @@ struct Gathered {
 }
 
 impl Gathered {
-    fn fill(&mut self, p: &Particles, pf: &[f64], sigma: f64) {
+    fn fill(&mut self, p: &Particles, pt: &[f64], pf: &[f64], sigma: f64) {
         let n = self.idx.len();
         macro_rules! refill {
             ($dst:expr, $f:expr) => {{
@@ -100,6 +106,7 @@ impl Gathered {
         refill!(self.inv_h, |i: usize| 1.0 / p.h[i]);
         refill!(self.norm, |i: usize| sigma / p.h[i].powi(5));
         refill!(self.pf, |i: usize| pf[i]);
+        refill!(self.pt, |i: usize| pt[i]);
         refill!(self.c, |i: usize| p.sound_speed[i]);
         refill!(self.rho, |i: usize| p.rho[i]);
         refill!(self.alpha, |i: usize| p.alpha[i]);
@@ -107,15 +114,28 @@ impl Gathered {
         refill!(self.u, |i: usize| p.u[i]);
         refill!(self.p, |i: usize| p.pressure[i]);
     }
+
+    /// The candidates' operators, `stride` floats each.
+    fn fill_corrections(&mut self, corr: &[f64], stride: usize) {
+        self.corr.clear();
+        for &i in &self.idx {
+            let i = i as usize;
+            self.corr
+                .extend_from_slice(&corr[i * stride..(i + 1) * stride]);
+        }
+    }
 }
 
 /// The forces on the members of `groups` (indices into the store `parts`,
 /// whose every particle has H, ρ, Ω, P, c, v, α, f^B and u, ghosts
 /// included), in group order; members that are not `active` (indexed like
 /// the store: with individual time steps, the particles whose step does
-/// not end now) get zero and cost nothing.
+/// not end now) get zero and cost nothing. `corr` holds the correction's
+/// operators (`FLAG + C::WIDTH` floats per store index; empty when
+/// `C::WIDTH` is 0): a's own for every scheme, b's too for a conservative
+/// matrix scheme (IAD₀).
 #[allow(clippy::too_many_arguments)]
-pub fn hydro_forces<K: Kernel, B: Boundary>(
+pub fn hydro_forces<K: Kernel, B: Boundary, C: Correction>(
     bnd: &B,
     parts: &Particles,
     groups: &[Group],
@@ -123,6 +143,7 @@ pub fn hydro_forces<K: Kernel, B: Boundary>(
     tree: &ScatterTree,
     visc: &ViscosityParams,
     zeta_factor: f64,
+    corr: &[f64],
     progress: &impl Progress,
 ) -> Vec<ForceOut> {
     // f P / ρ² and f (P/ρ² + (G/2) ζ) per particle, once.
@@ -140,6 +161,8 @@ pub fn hydro_forces<K: Kernel, B: Boundary>(
         }
         false => &pt,
     };
+    let stride = FLAG + C::WIDTH;
+    assert!(C::WIDTH == 0 || corr.len() == parts.len() * stride);
     let per_group: Vec<Vec<ForceOut>> = groups
         .par_iter()
         .map_init(Gathered::default, |gath, g| {
@@ -154,13 +177,28 @@ pub fn hydro_forces<K: Kernel, B: Boundary>(
                 .fold(0.0, f64::max);
             gath.idx.clear();
             tree.candidates(bnd, g, g_hmax, &parts.pos, &parts.h, &mut gath.idx);
-            gath.fill(parts, pf, K::SIGMA);
+            gath.fill(parts, &pt, pf, K::SIGMA);
+            if C::WIDTH > 0 && C::CONSERVATIVE {
+                gath.fill_corrections(corr, stride);
+            }
             let out = crate::simd::best(
                 #[inline(always)]
                 || {
                     g.range()
                         .map(|a| match active[a] {
-                            true => particle_force::<K, B>(bnd, parts, &pt, pf, a, gath, visc),
+                            true if C::WIDTH == 0 => {
+                                particle_force::<K, B>(bnd, parts, &pt, pf, a, gath, visc)
+                            }
+                            true => corrected_force::<K, B, C>(
+                                bnd,
+                                parts,
+                                &pt,
+                                pf,
+                                &corr[a * stride..(a + 1) * stride],
+                                a,
+                                gath,
+                                visc,
+                            ),
                             false => ForceOut::default(),
                         })
                         .collect()
@@ -177,6 +215,8 @@ pub fn hydro_forces<K: Kernel, B: Boundary>(
 /// machine).
 const LANES: usize = 4;
 
+/// The uncorrected force loop of particle a (the equations of the module
+/// doc).
 #[inline(always)]
 fn particle_force<K: Kernel, B: Boundary>(
     bnd: &B,
@@ -247,6 +287,147 @@ fn particle_force<K: Kernel, B: Boundary>(
         acc[0][l] -= m * fp * dx;
         acc[1][l] -= m * fp * dy;
         acc[2][l] -= m * fp * dz;
+        du[l] += m * e;
+    }
+    let sum = |v: [f64; LANES]| (v[0] + v[1]) + (v[2] + v[3]);
+    ForceOut {
+        acc: [sum(acc[0]), sum(acc[1]), sum(acc[2])],
+        du_dt: sum(du),
+        du_visc: sum(dq),
+        v_sig: vsig.iter().copied().fold(0.0, f64::max),
+        pairs,
+    }
+}
+
+/// The force loop of particle a with a matrix correction `C` whose
+/// operator for a is `da` (flag first). The kernel gradient ∇_a W_ab(H_a)
+/// becomes the corrected Ĝ_ab (∇W where a fell back):
+///
+/// * conservative (IAD₀): ∇_a W_ab(H_b) becomes −Ĝ_ba with b's operator,
+///   and the pair terms keep the antisymmetric form of the module doc;
+/// * otherwise the pressure acts through the consistent difference form
+///   dv_a/dt = −(1/ρ_a) Σ_b V_b (P_b − P_a) Ĝ_ab and
+///   du_a/dt = (P_a/ρ_a) Σ_b V_b v_ab · Ĝ_ab (exact for linear P and v;
+///   e.g. Liu & Liu 2006, §4; García-Senz et al. 2012, eq. 10), while
+///   viscosity, conduction and the ζ term keep their symmetric forms.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn corrected_force<K: Kernel, B: Boundary, C: Correction>(
+    bnd: &B,
+    p: &Particles,
+    pt: &[f64],
+    pf: &[f64],
+    da: &[f64],
+    a: usize,
+    g: &Gathered,
+    visc: &ViscosityParams,
+) -> ForceOut {
+    let xa = p.pos[a];
+    let va = p.vel[a];
+    let (ha, pta, pfa, ca, rhoa) = (p.h[a], pt[a], pf[a], p.sound_speed[a], p.rho[a]);
+    let (alpha_a, bal_a, ua, pa) = (p.alpha[a], p.balsara[a], p.u[a], p.pressure[a]);
+    let ha2 = ha * ha;
+    let inv_ha = 1.0 / ha;
+    let norm_a = K::SIGMA / ha.powi(5);
+    let a_ok = da[0] == 1.0;
+    let (beta, alpha_u) = (visc.beta, visc.conductivity);
+    let stride = FLAG + C::WIDTH;
+    let mut acc = [[0.0; LANES]; 3];
+    let mut du = [0.0; LANES];
+    let mut dq = [0.0; LANES];
+    let mut vsig = [2.0 * ca; LANES];
+    let mut pairs = 0u32;
+    // The pair with d = `d`, kernel support 1/`inv_h` and normalisation
+    // `norm` (σ/H⁵), as the operator reads it.
+    let pair_of = |d: Vec3, r: f64, inv_h: f64, norm: f64, dw: f64| {
+        let q = (r * inv_h).min(1.0);
+        Pair {
+            d,
+            w: if C::NEEDS_W {
+                norm / (inv_h * inv_h) * K::f(q)
+            } else {
+                0.0
+            },
+            dw,
+            d2w: if C::SECOND { norm * K::d2f(q) } else { 0.0 },
+        }
+    };
+    for j in 0..g.idx.len() {
+        let dx = bnd.separation(xa[0] - g.x[0][j], 0);
+        let dy = bnd.separation(xa[1] - g.x[1][j], 1);
+        let dz = bnd.separation(xa[2] - g.x[2][j], 2);
+        let r2 = dx * dx + dy * dy + dz * dz;
+        if r2 >= ha2.max(g.h2[j]) || g.idx[j] as usize == a {
+            continue;
+        }
+        let l = pairs as usize % LANES;
+        pairs += 1;
+        let r = r2.sqrt();
+        let dwa = norm_a * K::df_over_q((r * inv_ha).min(1.0));
+        let dwb = g.norm[j] * K::df_over_q((r * g.inv_h[j]).min(1.0));
+        let m = g.m[j];
+        let s = [dx, dy, dz];
+        let (dvx, dvy, dvz) = (va[0] - g.v[0][j], va[1] - g.v[1][j], va[2] - g.v[2][j]);
+        let vdx = dvx * dx + dvy * dy + dvz * dz;
+        // Ĝ_ab: zero beyond H_a, where W(H_a) and its derivatives vanish.
+        let ga = match a_ok {
+            true => C::gradient(
+                &da[FLAG..],
+                &pair_of([-dx, -dy, -dz], r, inv_ha, norm_a, dwa),
+            ),
+            false => s.map(|x| dwa * x),
+        };
+        let dwbar = 0.5 * (dwa + dwb);
+        let rho_bar = 0.5 * (rhoa + g.rho[j]);
+        let cc = ca + g.c[j];
+        // Force per m_b (acc −= m_b f), and du/dt per m_b.
+        let mut f = [0.0; 3];
+        let mut e;
+        if C::CONSERVATIVE {
+            let db = &g.corr[j * stride..(j + 1) * stride];
+            let gb = match db[0] == 1.0 {
+                true => {
+                    let pb = pair_of(s, r, g.inv_h[j], g.norm[j], dwb);
+                    C::gradient(&db[FLAG..], &pb).map(|x| -x)
+                }
+                false => s.map(|x| dwb * x),
+            };
+            for k in 0..3 {
+                f[k] = pfa * ga[k] + g.pf[j] * gb[k];
+            }
+            e = pta * (dvx * ga[0] + dvy * ga[1] + dvz * ga[2]);
+        } else {
+            let rb = g.rho[j];
+            let cp = (g.p[j] - pa) / (rhoa * rb);
+            let (za, zb) = (pfa - pta, g.pf[j] - g.pt[j]);
+            let zeta = za * dwa + zb * dwb;
+            for k in 0..3 {
+                f[k] = cp * ga[k] + zeta * s[k];
+            }
+            e = pa / (rhoa * rb) * (dvx * ga[0] + dvy * ga[1] + dvz * ga[2]);
+        }
+        if vdx < 0.0 {
+            let w = vdx / r;
+            let vs = cc - beta * w;
+            let alpha = 0.25 * (alpha_a + g.alpha[j]) * (bal_a + g.bal[j]);
+            let pi = -0.5 * alpha * vs * w / rho_bar;
+            for k in 0..3 {
+                f[k] += pi * dwbar * s[k];
+            }
+            let q = 0.5 * pi * dwbar * vdx;
+            e += q;
+            dq[l] += m * q;
+            vsig[l] = vsig[l].max(vs);
+        } else {
+            vsig[l] = vsig[l].max(cc);
+        }
+        if alpha_u > 0.0 {
+            let vu = ((pa - g.p[j]).abs() / rho_bar).sqrt();
+            e += alpha_u * vu * (ua - g.u[j]) / rho_bar * dwbar * r;
+        }
+        for k in 0..3 {
+            acc[k][l] -= m * f[k];
+        }
         du[l] += m * e;
     }
     let sum = |v: [f64; LANES]| (v[0] + v[1]) + (v[2] + v[3]);
