@@ -6,13 +6,12 @@
 
 use super::Simulation;
 use crate::eos::Eos;
-use crate::hydro::correction::Correction;
+use crate::hydro::correction::{Correction, CorrectionKind};
 use crate::hydro::force::{hydro_forces, ViscosityParams};
 use crate::integrate::limiter::neighbour_limits;
 use crate::integrate::Stepping;
 use crate::kernel::Kernel;
 use crate::neighbours::{Boundary, NeighbourTree, ScatterTree};
-use crate::with_correction;
 use std::time::Instant;
 
 /// The Balsara switch's floor against division by zero, ε c / H.
@@ -126,19 +125,36 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
             (true, Some(g)) => 0.5 * g.g_const,
             _ => 0.0,
         };
-        let kind = self.plan.loaded.scene.sph.correction().kind;
+        // The Shepard schemes change the densities, not the loop: they
+        // share the uncorrected one (no compiled loop of their own).
         let corr = &self.correction.built.data;
-        let out = with_correction!(kind, C => hydro_forces::<K, B, C>(
-            &self.bnd,
-            &self.parts,
-            &groups,
-            &active,
-            scatter,
-            visc,
-            zeta_factor,
-            if C::WIDTH == 0 { &[] } else { corr },
-            &bar,
-        ));
+        macro_rules! forces_with {
+            ($C:ty) => {
+                hydro_forces::<K, B, $C>(
+                    &self.bnd,
+                    &self.parts,
+                    &groups,
+                    &active,
+                    scatter,
+                    visc,
+                    zeta_factor,
+                    if <$C>::WIDTH == 0 { &[] } else { corr },
+                    &bar,
+                )
+            };
+        }
+        use crate::hydro::correction as c;
+        let out = match self.plan.loaded.scene.sph.correction {
+            CorrectionKind::Cspm => forces_with!(c::Cspm),
+            CorrectionKind::Fpm => forces_with!(c::Fpm),
+            CorrectionKind::Iad => forces_with!(c::Iad),
+            CorrectionKind::Iad0 => forces_with!(c::Iad0),
+            CorrectionKind::Msph => forces_with!(c::Msph),
+            CorrectionKind::Kgf => forces_with!(c::Kgf),
+            CorrectionKind::None | CorrectionKind::Shepard | CorrectionKind::ConsistentShepard => {
+                forces_with!(c::NoCorrection)
+            }
+        };
         bar.finish_and_clear();
         let courant = self.plan.loaded.scene.time.courant;
         let energy = self

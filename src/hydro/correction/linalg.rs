@@ -56,6 +56,16 @@ pub fn norm1<const N: usize>(a: &Mat<N>) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The 3×3 matrix stored row-major in `data[..9]`.
+#[inline(always)]
+pub fn mat3(data: &[f64]) -> Mat<3> {
+    [
+        [data[0], data[1], data[2]],
+        [data[3], data[4], data[5]],
+        [data[6], data[7], data[8]],
+    ]
+}
+
 /// y = A x.
 #[inline(always)]
 pub fn mul_vec<const N: usize>(a: &Mat<N>, x: &[f64; N]) -> [f64; N] {

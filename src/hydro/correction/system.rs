@@ -79,3 +79,16 @@ pub fn solve_system<const N: usize>(a: &Mat<N>) -> (Mat<N>, f64) {
         None => ([[0.0; N]; N], f64::INFINITY),
     }
 }
+
+/// The solution û = Â⁻¹ b̂ of the scaled system for the samples `f`: the
+/// value, then the derivatives times powers of H (û_k = u_k H^order).
+#[inline(always)]
+pub fn moment_solution<const N: usize>(
+    nb: &Neighbourhood,
+    f: &[f64],
+    psi: impl Fn(&Pair, f64) -> [f64; N] + Copy,
+    phi: impl Fn(Vec3) -> [f64; N],
+) -> [f64; N] {
+    let (inv, _) = solve_system(&moment_matrix(nb, psi, phi));
+    super::linalg::mul_vec(&inv, &moment_rhs(nb, f, psi))
+}

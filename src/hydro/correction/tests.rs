@@ -279,9 +279,10 @@ fn corrected_gradient_operator_matches_the_interpolation() {
 }
 
 #[test]
-#[ignore]
-fn print_condition_quantiles() {
-    fn q<C: Correction>(s: &Set, name: &str) {
+fn condition_estimates_grow_as_the_neighbourhood_thins() {
+    // The fallback's premise: κ₁ of every scheme's matrix rises as n falls
+    // (κ₁ median and 99.9th percentile, random set).
+    fn quantiles<C: Correction>(s: &Set) -> (f64, f64) {
         let vol: Vec<f64> = s
             .parts
             .mass
@@ -298,10 +299,11 @@ fn print_condition_quantiles() {
             let h_max = s.parts.h[g.range()].iter().copied().fold(0.0, f64::max);
             cand.gather(&s.tree, g.centre, g.extent + h_max, &s.parts.pos, &vol);
             for i in g.range() {
+                let (x, h) = (s.parts.pos[i], s.parts.h[i]);
                 fill_neighbourhood::<WendlandC4, _>(
                     &s.bnd,
-                    s.parts.pos[i],
-                    s.parts.h[i],
+                    x,
+                    h,
                     &cand,
                     &mut scratch,
                     &mut nb,
@@ -311,88 +313,26 @@ fn print_condition_quantiles() {
             }
         }
         ks.sort_by(|a, b| a.total_cmp(b));
-        let n = ks.len();
-        println!(
-            "{name} {}: median {:.3e} p99 {:.3e} p999 {:.3e} max {:.3e}",
-            C::KIND.name(),
-            ks[n / 2],
-            ks[n * 99 / 100],
-            ks[n * 999 / 1000],
-            ks[n - 1]
+        (ks[ks.len() / 2], ks[ks.len() * 999 / 1000])
+    }
+    let sparse = set(random_positions(3000, [1.0; 3], 7), 64.0);
+    let dense = set(random_positions(3000, [1.0; 3], 7), 128.0);
+    fn check<C: Correction>(sparse: &Set, dense: &Set) {
+        let (a, b) = (quantiles::<C>(sparse), quantiles::<C>(dense));
+        assert!(
+            a.0 > b.0 && a.1 > b.1,
+            "{}: κ₁ at n = 64 {a:?}, at 128 {b:?}",
+            C::KIND.name()
+        );
+        assert!(
+            b.1 < C::KIND.default_max_condition(),
+            "{}: {b:?}",
+            C::KIND.name()
         );
     }
-    for nn in [32.0, 64.0, 100.0, 128.0] {
-        for (name, s) in [
-            ("random", set(random_positions(4000, [1.0; 3], 7), nn)),
-            ("halton", set(halton_positions(4000, [1.0; 3], 3), nn)),
-        ] {
-            let name = format!("{name} n={nn}");
-            q::<Cspm>(&s, &name);
-            q::<Fpm>(&s, &name);
-            q::<Iad>(&s, &name);
-            q::<Msph>(&s, &name);
-            q::<Kgf>(&s, &name);
-        }
-    }
-}
-
-#[test]
-#[ignore]
-fn print_shepard_iterations() {
-    for (name, s) in [
-        ("random", set(random_positions(4000, [1.0; 3], 7), 64.0)),
-        ("halton", set(halton_positions(4000, [1.0; 3], 3), 64.0)),
-    ] {
-        let all = vec![true; s.parts.len()];
-        let v0: Vec<f64> = s
-            .parts
-            .mass
-            .iter()
-            .zip(&s.parts.rho)
-            .map(|(m, r)| m / r)
-            .collect();
-        let std = |m: &[f64]| {
-            let n = m.len() as f64;
-            let mean = m.iter().sum::<f64>() / n;
-            (
-                (m.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n).sqrt(),
-                mean,
-            )
-        };
-        // (a) V ← V / M0(V)
-        let mut v = v0.clone();
-        for k in 0..30 {
-            let (m, _) =
-                kernel_sums::<WendlandC4, _>(&s.bnd, &s.parts, &v, &s.groups, &all, &s.tree);
-            if k % 3 == 0 {
-                println!(
-                    "{name} jacobi k={k} σ={:.3e} mean={:.6}",
-                    std(&m).0,
-                    std(&m).1
-                );
-            }
-            for i in 0..v.len() {
-                v[i] /= m[i];
-            }
-        }
-        // (b) power method S = M0(V0 S)/λ; report r = M0(V0 S)/S
-        let (mut sh, _) =
-            kernel_sums::<WendlandC4, _>(&s.bnd, &s.parts, &v0, &s.groups, &all, &s.tree);
-        for k in 0..30 {
-            let vol: Vec<f64> = (0..v0.len()).map(|i| v0[i] * sh[i]).collect();
-            let (m, _) =
-                kernel_sums::<WendlandC4, _>(&s.bnd, &s.parts, &vol, &s.groups, &all, &s.tree);
-            let r: Vec<f64> = (0..m.len()).map(|i| m[i] / sh[i]).collect();
-            let (sd, lam) = std(&r);
-            let rt: Vec<f64> = (0..m.len()).map(|i| s.parts.rho[i] / sh[i]).collect();
-            let (sr, mr) = std(&rt);
-            let (s0, m0r) = std(&s.parts.rho);
-            if k % 3 == 0 {
-                println!("{name} power k={k} σ(r)={sd:.3e} λ={lam:.6} σ(M0(V))={:.3e} σρ̃/ρ̃={:.3e} σρ0/ρ0={:.3e}", std(&m).0, sr / mr, s0 / m0r);
-            }
-            for i in 0..sh.len() {
-                sh[i] = m[i] / lam;
-            }
-        }
-    }
+    check::<Cspm>(&sparse, &dense);
+    check::<Fpm>(&sparse, &dense);
+    check::<Iad>(&sparse, &dense);
+    check::<Msph>(&sparse, &dense);
+    check::<Kgf>(&sparse, &dense);
 }

@@ -72,8 +72,6 @@ struct Gathered {
     norm: Vec<f64>,
     /// f (P / ρ² + G ζ / 2), the factor of the acceleration.
     pf: Vec<f64>,
-    /// f P / ρ² (the non-conservative corrections take the ζ term apart).
-    pt: Vec<f64>,
     /// The correction's operator of each candidate (`FLAG + C::WIDTH`
     /// floats), when the scheme reads b's.
     corr: Vec<f64>,
@@ -86,7 +84,7 @@ struct Gathered {
 }
 
 impl Gathered {
-    fn fill(&mut self, p: &Particles, pt: &[f64], pf: &[f64], sigma: f64) {
+    fn fill(&mut self, p: &Particles, pf: &[f64], sigma: f64) {
         let n = self.idx.len();
         macro_rules! refill {
             ($dst:expr, $f:expr) => {{
@@ -106,7 +104,6 @@ impl Gathered {
         refill!(self.inv_h, |i: usize| 1.0 / p.h[i]);
         refill!(self.norm, |i: usize| sigma / p.h[i].powi(5));
         refill!(self.pf, |i: usize| pf[i]);
-        refill!(self.pt, |i: usize| pt[i]);
         refill!(self.c, |i: usize| p.sound_speed[i]);
         refill!(self.rho, |i: usize| p.rho[i]);
         refill!(self.alpha, |i: usize| p.alpha[i]);
@@ -177,7 +174,7 @@ pub fn hydro_forces<K: Kernel, B: Boundary, C: Correction>(
                 .fold(0.0, f64::max);
             gath.idx.clear();
             tree.candidates(bnd, g, g_hmax, &parts.pos, &parts.h, &mut gath.idx);
-            gath.fill(parts, &pt, pf, K::SIGMA);
+            gath.fill(parts, pf, K::SIGMA);
             if C::WIDTH > 0 && C::CONSERVATIVE {
                 gath.fill_corrections(corr, stride);
             }
@@ -300,16 +297,22 @@ fn particle_force<K: Kernel, B: Boundary>(
 }
 
 /// The force loop of particle a with a matrix correction `C` whose
-/// operator for a is `da` (flag first). The kernel gradient ∇_a W_ab(H_a)
-/// becomes the corrected Ĝ_ab (∇W where a fell back):
+/// operator for a is `da` (flag first). The kernel gradients of the
+/// equations of the module doc are replaced by corrected ones (∇W where a
+/// particle fell back):
 ///
-/// * conservative (IAD₀): ∇_a W_ab(H_b) becomes −Ĝ_ba with b's operator,
-///   and the pair terms keep the antisymmetric form of the module doc;
-/// * otherwise the pressure acts through the consistent difference form
-///   dv_a/dt = −(1/ρ_a) Σ_b V_b (P_b − P_a) Ĝ_ab and
-///   du_a/dt = (P_a/ρ_a) Σ_b V_b v_ab · Ĝ_ab (exact for linear P and v;
-///   e.g. Liu & Liu 2006, §4; García-Senz et al. 2012, eq. 10), while
-///   viscosity, conduction and the ζ term keep their symmetric forms.
+/// * conservative (IAD₀; García-Senz et al. 2012, eqs. 16–19):
+///   ∇_a W_ab(H_a) → Ĝ_a(ab) with a's operator and ∇_a W_ab(H_b) → −Ĝ_b(ba)
+///   with b's, so every pair term stays antisymmetric: momentum and energy
+///   are conserved to rounding;
+/// * otherwise (CSPM, FPM, IAD, MSPH, KGF): a's operator on both kernels,
+///   ∇_a W_ab(H_{a,b}) → Ĝ_a applied to W(H_{a,b}) — the corrected kernel
+///   gradient in the standard equations (Bonet & Lok 1999, eq. 44; Oger et
+///   al. 2007). A pair's two ends see different operators, so momentum is
+///   conserved only to the accuracy of the correction (exempt from the
+///   1e-12 bound), and the energy equation's P dV work with it.
+///
+/// Viscosity and conduction keep the plain symmetric kernel gradient.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn corrected_force<K: Kernel, B: Boundary, C: Correction>(
@@ -397,14 +400,19 @@ fn corrected_force<K: Kernel, B: Boundary, C: Correction>(
             }
             e = pta * (dvx * ga[0] + dvy * ga[1] + dvz * ga[2]);
         } else {
-            let rb = g.rho[j];
-            let cp = (g.p[j] - pa) / (rhoa * rb);
-            let (za, zb) = (pfa - pta, g.pf[j] - g.pt[j]);
-            let zeta = za * dwa + zb * dwb;
+            // a's operator on both kernels: ∇_a W_ab(H_b) becomes
+            // Ĝ_a applied to b's kernel values.
+            let gb = match a_ok {
+                true => {
+                    let pb = pair_of([-dx, -dy, -dz], r, g.inv_h[j], g.norm[j], dwb);
+                    C::gradient(&da[FLAG..], &pb)
+                }
+                false => s.map(|x| dwb * x),
+            };
             for k in 0..3 {
-                f[k] = cp * ga[k] + zeta * s[k];
+                f[k] = pfa * ga[k] + g.pf[j] * gb[k];
             }
-            e = pa / (rhoa * rb) * (dvx * ga[0] + dvy * ga[1] + dvz * ga[2]);
+            e = pta * (dvx * ga[0] + dvy * ga[1] + dvz * ga[2]);
         }
         if vdx < 0.0 {
             let w = vdx / r;

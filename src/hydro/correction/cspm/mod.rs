@@ -10,7 +10,7 @@
 //! a linear pressure, not antisymmetric, so momentum is conserved only to
 //! the accuracy of the scheme.
 
-use super::linalg::mul_vec;
+use super::linalg::{mat3, mul_vec};
 use super::system::solve_system;
 use super::{shepard_interpolant, Correction, CorrectionKind, Interpolant, Neighbourhood, Pair};
 use crate::math::Vec3;
@@ -18,14 +18,6 @@ use crate::math::Vec3;
 /// CSPM gradients.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Cspm;
-
-fn matrix(data: &[f64]) -> [[f64; 3]; 3] {
-    [
-        [data[0], data[1], data[2]],
-        [data[3], data[4], data[5]],
-        [data[6], data[7], data[8]],
-    ]
-}
 
 impl Correction for Cspm {
     const KIND: CorrectionKind = CorrectionKind::Cspm;
@@ -54,7 +46,7 @@ impl Correction for Cspm {
     #[inline(always)]
     fn gradient(data: &[f64], pair: &Pair) -> Vec3 {
         let g = pair.d.map(|x| -pair.dw * x);
-        mul_vec(&matrix(data), &g)
+        mul_vec(&mat3(data), &g)
     }
 
     fn interpolate(nb: &Neighbourhood, data: &[f64], f: &[f64], fa: f64) -> Interpolant {
@@ -66,7 +58,7 @@ impl Correction for Cspm {
             }
         }
         Interpolant {
-            grad: mul_vec(&matrix(data), &s),
+            grad: mul_vec(&mat3(data), &s),
             ..shepard_interpolant(nb, f, fa)
         }
     }

@@ -11,7 +11,7 @@
 //! to zero over the neighbours, so Σ_b V_b f_b Ĝ_ab = Σ_b V_b (f_b − f_a) Ĝ_ab;
 //! in the equations of motion it acts on P_b − P_a (not conservative).
 
-use super::system::{moment_matrix, moment_rhs, solve_system};
+use super::system::{moment_matrix, moment_solution, solve_system};
 use super::{Correction, CorrectionKind, Interpolant, Neighbourhood, Pair};
 use crate::math::Vec3;
 
@@ -59,8 +59,7 @@ impl Correction for Fpm {
     }
 
     fn interpolate(nb: &Neighbourhood, _data: &[f64], f: &[f64], _fa: f64) -> Interpolant {
-        let (inv, _) = solve_system(&moment_matrix(nb, psi, phi));
-        let u = super::linalg::mul_vec(&inv, &moment_rhs(nb, f, psi));
+        let u = moment_solution(nb, f, psi, phi);
         let inv_h = 1.0 / nb.h;
         Interpolant {
             f: u[0],

@@ -16,7 +16,7 @@
 //!
 //! The value is the Shepard one.
 
-use super::linalg::mul_vec;
+use super::linalg::{mat3, mul_vec};
 use super::system::solve_system;
 use super::{shepard_interpolant, Correction, CorrectionKind, Interpolant, Neighbourhood, Pair};
 use crate::math::Vec3;
@@ -28,14 +28,6 @@ pub struct Iad;
 /// IAD gradients, conservative form (IAD₀).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Iad0;
-
-fn matrix(data: &[f64]) -> [[f64; 3]; 3] {
-    [
-        [data[0], data[1], data[2]],
-        [data[3], data[4], data[5]],
-        [data[6], data[7], data[8]],
-    ]
-}
 
 /// C = T⁻¹ into `out`; the condition estimate of T / H².
 fn build_t(nb: &Neighbourhood, out: &mut [f64]) -> f64 {
@@ -60,7 +52,7 @@ fn build_t(nb: &Neighbourhood, out: &mut [f64]) -> f64 {
 #[inline(always)]
 fn iad_gradient(data: &[f64], pair: &Pair) -> Vec3 {
     let dw = pair.d.map(|x| x * pair.w);
-    mul_vec(&matrix(data), &dw)
+    mul_vec(&mat3(data), &dw)
 }
 
 /// C Σ_b V_b (f_b − `fa`)(x_b − x_a) W_ab.
@@ -72,7 +64,7 @@ fn iad_sum(nb: &Neighbourhood, data: &[f64], f: &[f64], fa: f64) -> Vec3 {
             s[k] += c * nb.d[k][j];
         }
     }
-    mul_vec(&matrix(data), &s)
+    mul_vec(&mat3(data), &s)
 }
 
 impl Correction for Iad {

@@ -9,7 +9,7 @@
 //! Ĝ_ab = W_ab Σ_k (A⁻¹)_{1+α,k} φ_k; it acts on P_b − P_a in the
 //! equations of motion (not conservative).
 
-use super::system::{moment_matrix, moment_rhs, solve_system};
+use super::system::{moment_matrix, moment_solution, solve_system};
 use super::{Correction, CorrectionKind, Interpolant, Neighbourhood, Pair};
 use crate::math::Vec3;
 
@@ -56,8 +56,7 @@ impl Correction for Kgf {
     }
 
     fn interpolate(nb: &Neighbourhood, _data: &[f64], f: &[f64], _fa: f64) -> Interpolant {
-        let (inv, _) = solve_system(&moment_matrix(nb, psi, phi));
-        let u = super::linalg::mul_vec(&inv, &moment_rhs(nb, f, psi));
+        let u = moment_solution(nb, f, psi, phi);
         let inv_h = 1.0 / nb.h;
         Interpolant {
             f: u[0],

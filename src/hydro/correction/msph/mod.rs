@@ -14,7 +14,7 @@
 //! back to the uncorrected gradient.
 
 use super::neighbourhood::kernel_hessian;
-use super::system::{moment_matrix, moment_rhs, solve_system};
+use super::system::{moment_matrix, moment_solution, solve_system};
 use super::{Correction, CorrectionKind, Interpolant, Neighbourhood, Pair};
 use crate::math::Vec3;
 
@@ -97,8 +97,7 @@ impl Correction for Msph {
     }
 
     fn interpolate(nb: &Neighbourhood, _data: &[f64], f: &[f64], _fa: f64) -> Interpolant {
-        let (inv, _) = solve_system(&moment_matrix(nb, psi, phi));
-        let u = super::linalg::mul_vec(&inv, &moment_rhs(nb, f, psi));
+        let u = moment_solution(nb, f, psi, phi);
         let (inv_h, inv_h2) = (1.0 / nb.h, 1.0 / (nb.h * nb.h));
         Interpolant {
             f: u[0],
