@@ -67,9 +67,12 @@ fn check_derivatives<K: Kernel>() {
         );
         let q = r / h;
         assert!((K::df(q) - q * K::df_over_q(q)).abs() < 1e-14);
+        // Central differences of f' are good to eps² f'''' where f''' is
+        // smooth and to eps |Δf'''| at a break of f''' (the cubic spline's
+        // q = ½): 1e-4 covers both.
         let fd_q = (K::df(q + eps) - K::df(q - eps)) / (2.0 * eps);
         assert!(
-            (fd_q - K::d2f(q)).abs() < 1e-6 * (1.0 + fd_q.abs()),
+            (fd_q - K::d2f(q)).abs() < 1e-4 * (1.0 + fd_q.abs()),
             "{}: f'' at q = {q}: {} vs fd {fd_q}",
             K::NAME,
             K::d2f(q)
