@@ -12,6 +12,7 @@ pub mod diagnostics;
 pub mod domain;
 pub mod driver;
 pub mod eos;
+pub mod error;
 pub mod fault;
 pub mod gravity;
 pub mod hydro;
@@ -27,3 +28,5 @@ pub mod scene;
 pub mod signals;
 pub mod simd;
 pub mod units;
+
+pub use error::{Error, Result};
