@@ -27,6 +27,7 @@ pub mod progress;
 pub mod scene;
 pub mod signals;
 pub mod simd;
+pub mod study;
 pub mod units;
 
 pub use error::{Error, Result};

@@ -121,7 +121,7 @@ fn main() -> ExitCode {
     code
 }
 
-fn execute(cli: Cli, comm: &Comm) -> Result<(), String> {
+fn execute(cli: Cli, comm: &Comm) -> consph::Result<()> {
     let threads = threads_per_rank(cli.threads, comm)?;
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -154,7 +154,10 @@ fn execute(cli: Cli, comm: &Comm) -> Result<(), String> {
                 }
             };
             if comm.is_root() && !quiet {
-                eprint!("{}", plan.summary(comm.size(), threads));
+                eprint!(
+                    "{}",
+                    plan.summary(comm.size(), threads, &consph::driver::pipeline(&plan))
+                );
             }
             let opts = RunOptions {
                 out_dir,
@@ -170,17 +173,20 @@ fn execute(cli: Cli, comm: &Comm) -> Result<(), String> {
         Command::Check { scene } => {
             let plan = resolve_plan(load_scene(&scene.scene, &scene.sets)?)?;
             if comm.is_root() {
-                print!("{}", plan.describe(comm.size(), threads));
+                print!(
+                    "{}",
+                    plan.describe(comm.size(), threads, &consph::driver::pipeline(&plan))
+                );
             }
             Ok(())
         }
         Command::Interpolate { scene, out } => {
             let plan = resolve_plan(load_scene(&scene.scene, &scene.sets)?)?;
-            let report = consph::driver::interpolate(&plan, comm)?;
-            let rows = consph::driver::interpolation_csv(&plan, &report);
+            let report = consph::study::interpolate(&plan, comm)?;
+            let rows = consph::study::interpolation_csv(&plan, &report);
             print!("{}", rows.join("\n") + "\n");
             if let Some(path) = out {
-                consph::driver::append_interpolation_csv(&path, &rows)?;
+                consph::study::append_interpolation_csv(&path, &rows)?;
             }
             Ok(())
         }
@@ -188,6 +194,6 @@ fn execute(cli: Cli, comm: &Comm) -> Result<(), String> {
             let plan = resolve_plan(load_scene(&scene.scene, &scene.sets)?)?;
             consph::driver::write_initial_conditions(&plan, comm, &out)
         }
-        Command::Bench(args) => consph::bench::run(&args, threads),
+        Command::Bench(args) => Ok(consph::bench::run(&args, threads)?),
     }
 }

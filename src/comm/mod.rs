@@ -5,6 +5,7 @@
 //! code never calls rsmpi directly; it asks this module for reductions, so
 //! that adding ranks does not touch the physics.
 
+use crate::{Error, Result};
 use mpi::collective::SystemOperation;
 use mpi::topology::{Communicator, SimpleCommunicator};
 use mpi::traits::*;
@@ -119,7 +120,10 @@ impl Comm {
 
     /// Runs `f` on rank 0 alone (file work that one process does for all)
     /// and makes every rank agree on its result ([`all_ok`](Self::all_ok)).
-    pub fn root_ok(&self, f: impl FnOnce() -> Result<(), String>) -> Result<(), String> {
+    pub fn root_ok<E: Into<Error>>(
+        &self,
+        f: impl FnOnce() -> std::result::Result<(), E>,
+    ) -> Result<()> {
         let local = if self.is_root() { f() } else { Ok(()) };
         self.all_ok(local)
     }
@@ -127,7 +131,14 @@ impl Comm {
     /// Makes every rank agree on failure: if any rank holds an error, every
     /// rank returns the error of the lowest failing rank (its message is
     /// broadcast), so no rank goes on to wait for one that stopped.
-    pub fn all_ok(&self, local: Result<(), String>) -> Result<(), String> {
+    pub fn all_ok<E: Into<Error>>(&self, local: std::result::Result<(), E>) -> Result<()> {
+        self.agree(local.map_err(Into::into))
+    }
+
+    /// [`all_ok`](Self::all_ok) for a result with a value: the lowest
+    /// failing rank keeps its own error; every other rank gets it as
+    /// [`Error::OnRank`]; with no failure each rank keeps its value.
+    pub fn agree<T>(&self, local: Result<T>) -> Result<T> {
         let size = self.size() as u64;
         let mine = if local.is_err() {
             self.rank() as u64
@@ -136,10 +147,11 @@ impl Comm {
         };
         let first = self.min_u64(mine);
         if first == size {
-            return Ok(());
+            return local;
         }
-        let mut bytes = match &local {
-            Err(msg) if self.rank() as u64 == first => msg.clone().into_bytes(),
+        let own = self.rank() as u64 == first;
+        let mut bytes = match (&local, own) {
+            (Err(e), true) => e.to_string().into_bytes(),
             _ => Vec::new(),
         };
         let root = self.world.process_at_rank(first as i32);
@@ -147,11 +159,12 @@ impl Comm {
         root.broadcast_into(&mut len);
         bytes.resize(len as usize, 0);
         root.broadcast_into(&mut bytes[..]);
-        let msg = String::from_utf8_lossy(&bytes).into_owned();
-        if self.size() > 1 && self.rank() as u64 != first {
-            Err(format!("rank {first}: {msg}"))
-        } else {
-            Err(msg)
+        match own {
+            true => local,
+            false => Err(Error::OnRank {
+                rank: first,
+                msg: String::from_utf8_lossy(&bytes).into_owned(),
+            }),
         }
     }
 

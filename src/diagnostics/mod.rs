@@ -9,4 +9,4 @@ mod timers;
 pub use conserved::{conserved, Conserved};
 pub use csv::DiagnosticsCsv;
 pub use pou_stats::{pou_stats, PouStats};
-pub use timers::Timers;
+pub use timers::{StageId, Timers};

@@ -12,9 +12,12 @@
 //! another number of ranks the particles are spread by key and the next
 //! decomposition balances them.
 
-use super::{DensityMarks, Progress, RunSummary, Simulation};
+use super::density_marks::DensityMarks;
+use super::report::RunSummary;
+use super::simulation::{Progress, Simulation};
 use crate::comm::Comm;
 use crate::diagnostics::DiagnosticsCsv;
+use crate::diagnostics::StageId;
 use crate::domain::KeySplit;
 use crate::io::checkpoint::{checkpoint_path, write_checkpoint, Checkpoint, RankShare, RunState};
 use crate::io::OutputParams;
@@ -22,6 +25,7 @@ use crate::kernel::Kernel;
 use crate::neighbours::Boundary;
 use crate::scene::RunPlan;
 use crate::signals;
+use crate::Result;
 use std::time::{Duration, Instant};
 
 /// When checkpoints are due.
@@ -53,31 +57,32 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         opts: &'a super::RunOptions,
         cp: Checkpoint,
         bnd: B,
-    ) -> Result<RunSummary, String> {
+    ) -> Result<RunSummary> {
         let st = cp.state;
         let init = super::InitialState {
             parts: cp.parts,
             sim_box: st.sim_box,
         };
         let mut sim = Self::of_particles(plan, comm, opts, init, bnd);
-        sim.dt_target = cp.dt_target;
-        sim.time = st.time;
-        sim.step = st.step;
-        sim.clock = super::Clock {
+        let s = &mut sim.st;
+        s.dt_target = cp.dt_target;
+        s.time = st.time;
+        s.step = st.step;
+        s.clock = crate::integrate::Clock {
             start: st.block_start,
             len: st.block_len,
             tick: st.tick,
         };
-        sim.gravity_done = st.gravity_done;
-        sim.rebalance = st.rebalance || !cp.same_ranks;
+        s.gravity_done = st.gravity_done;
+        s.rebalance = st.rebalance || !cp.same_ranks;
         if cp.same_ranks {
-            sim.split = KeySplit {
+            s.split = KeySplit {
                 bounds: st.key_split,
             };
-            sim.block_work = st.block_work[comm.rank()];
-            sim.viscous_heat = st.viscous_heat[comm.rank()];
+            s.block_work = st.block_work[comm.rank()];
+            s.viscous_heat = st.viscous_heat[comm.rank()];
         } else if comm.is_root() {
-            sim.viscous_heat = st.viscous_heat.iter().sum();
+            s.viscous_heat = st.viscous_heat.iter().sum();
         }
         let progress = Progress {
             snapshot: st.next_snapshot as usize,
@@ -115,15 +120,15 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         &mut self,
         saving: &mut Saving,
         progress: &Progress,
-    ) -> Result<bool, String> {
-        let by_time =
-            self.comm.is_root() && saving.every.is_some_and(|d| saving.last.elapsed() >= d);
+    ) -> Result<bool> {
+        let comm = self.cx.comm;
+        let by_time = comm.is_root() && saving.every.is_some_and(|d| saving.last.elapsed() >= d);
         let local = signals::signal_number() << 1 | by_time as u64;
-        let agreed = self.comm.max_u64(local);
+        let agreed = comm.max_u64(local);
         let signal = agreed >> 1;
         let by_steps = saving
             .every_steps
-            .is_some_and(|k| self.step.is_multiple_of(k));
+            .is_some_and(|k| self.st.step.is_multiple_of(k));
         if signal == 0 && agreed & 1 == 0 && !by_steps {
             return Ok(false);
         }
@@ -133,13 +138,13 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             return Ok(false);
         }
         let name = signals::signal_name(signal);
-        if self.comm.is_root() {
+        if comm.is_root() {
             eprintln!(
                 "{name}: stopped after step {} at t = {:.6e}; checkpoint written. \
                  Go on with: consph run --restart {}",
-                self.step,
-                self.time,
-                self.opts.out_dir.display()
+                self.st.step,
+                self.st.time,
+                self.cx.opts.out_dir.display()
             );
         }
         Ok(true)
@@ -148,9 +153,9 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
     /// A new run into a folder that holds an earlier run's checkpoint
     /// removes it, now that its first snapshot has replaced that run's: a
     /// restart from it would mix the two runs.
-    pub(super) fn remove_earlier_checkpoint(&self) -> Result<(), String> {
-        let path = checkpoint_path(&self.opts.out_dir);
-        self.comm.root_ok(|| match path.exists() {
+    pub(super) fn remove_earlier_checkpoint(&self) -> Result<()> {
+        let path = checkpoint_path(&self.cx.opts.out_dir);
+        self.cx.comm.root_ok(|| match path.exists() {
             true => std::fs::remove_file(&path)
                 .map_err(|e| format!("cannot remove the earlier run's {}: {e}", path.display())),
             false => Ok(()),
@@ -159,31 +164,38 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
 
     /// Writes `checkpoint/checkpoint.h5` into the output folder, timed as
     /// `io`.
-    fn write_checkpoint(&mut self, progress: &Progress) -> Result<(), String> {
-        let t = Instant::now();
-        let path = checkpoint_path(&self.opts.out_dir);
+    fn write_checkpoint(&mut self, progress: &Progress) -> Result<()> {
+        self.st.timers.start(StageId::Io);
+        let r = self.checkpoint(progress);
+        self.st.timers.stop();
+        r
+    }
+
+    /// The checkpoint file's contents, written.
+    fn checkpoint(&self, progress: &Progress) -> Result<()> {
+        let path = checkpoint_path(&self.cx.opts.out_dir);
         self.make_dir(
             path.parent().expect("a file in a folder"),
             "checkpoint folder",
         )?;
-        let loaded = &self.plan.loaded;
+        let (loaded, s) = (&self.cx.plan.loaded, &self.st);
         let state = RunState {
-            step: self.step,
-            time: self.time,
-            block_start: self.clock.start,
-            block_len: self.clock.len,
-            tick: self.clock.tick,
+            step: s.step,
+            time: s.time,
+            block_start: s.clock.start,
+            block_len: s.clock.len,
+            tick: s.clock.tick,
             in_block: progress.in_block,
             block_stop: progress.stop,
             next_snapshot: progress.snapshot as u64,
-            rebalance: self.rebalance,
-            gravity_done: self.gravity_done,
+            rebalance: s.rebalance,
+            gravity_done: s.gravity_done,
             peak_density: progress.marks.peak,
             mark_due: progress.marks.due,
             mark_stop: progress.marks.stop,
-            sim_box: self.sim_box,
+            sim_box: s.sim_box,
             counts: Vec::new(),
-            key_split: self.split.bounds.clone(),
+            key_split: s.split.bounds.clone(),
             block_work: Vec::new(),
             viscous_heat: Vec::new(),
             // Absolute, so that a restart from another folder finds the
@@ -195,16 +207,15 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             scene_text: loaded.text.clone(),
             scene_sets: loaded.sets.clone(),
         };
-        let parts = self.particles();
+        let parts = s.particles();
         let share = RankShare {
-            dt_target: &self.dt_target,
-            block_work: self.block_work,
-            viscous_heat: self.viscous_heat,
+            dt_target: &s.dt_target,
+            block_work: s.block_work,
+            viscous_heat: s.viscous_heat,
         };
-        write_checkpoint(self.comm, &path, &state, &parts, &share)?;
-        self.timers.add("io", t.elapsed().as_secs_f64());
-        if self.opts.verbose {
-            eprintln!("wrote {} (step {})", path.display(), self.step);
+        write_checkpoint(self.cx.comm, &path, &state, &parts, &share)?;
+        if self.cx.opts.verbose {
+            eprintln!("wrote {} (step {})", path.display(), s.step);
         }
         Ok(())
     }

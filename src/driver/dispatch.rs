@@ -7,6 +7,7 @@ use crate::io::folder::{prepare_output_folder, MadeFolder};
 use crate::kernel::{CubicSpline, Kernel, KernelKind, WendlandC2, WendlandC4, WendlandC6};
 use crate::neighbours::{Boundary, Open, Periodic};
 use crate::scene::RunPlan;
+use crate::Result;
 
 /// Where a run starts: its initial conditions, or a checkpoint (this
 /// rank's share of either).
@@ -26,13 +27,14 @@ pub fn run(
     comm: &Comm,
     opts: &RunOptions,
     resume: Option<Checkpoint>,
-) -> Result<RunSummary, String> {
+) -> Result<RunSummary> {
     if plan.loaded.scene.output.force_fields && plan.hydro.is_none() {
         return Err(format!(
             "{}: output.force_fields = true needs [hydro]: without hydrodynamics there is no \
              force loop whose fields could be written",
             plan.loaded.path.display()
-        ));
+        )
+        .into());
     }
     let mut made = MadeFolder::default();
     comm.root_ok(|| prepare_output_folder(&opts.out_dir).map(|m| made = m))?;
@@ -48,7 +50,7 @@ fn run_in_folder(
     comm: &Comm,
     opts: &RunOptions,
     resume: Option<Checkpoint>,
-) -> Result<RunSummary, String> {
+) -> Result<RunSummary> {
     let start = match resume {
         Some(cp) => Start::Checkpoint(cp),
         None => Start::Fresh(initial_particles(plan, comm)?),
@@ -71,7 +73,7 @@ fn by_kernel<B: Boundary>(
     opts: &RunOptions,
     start: Start,
     bnd: B,
-) -> Result<RunSummary, String> {
+) -> Result<RunSummary> {
     match plan.loaded.scene.sph.kernel {
         KernelKind::WendlandC2 => go::<WendlandC2, B>(plan, comm, opts, start, bnd),
         KernelKind::WendlandC4 => go::<WendlandC4, B>(plan, comm, opts, start, bnd),
@@ -86,7 +88,7 @@ fn go<K: Kernel, B: Boundary>(
     opts: &RunOptions,
     start: Start,
     bnd: B,
-) -> Result<RunSummary, String> {
+) -> Result<RunSummary> {
     match start {
         Start::Fresh(init) => Simulation::<K, B>::new(plan, comm, opts, init, bnd).run(),
         Start::Checkpoint(cp) => Simulation::<K, B>::resume(plan, comm, opts, cp, bnd),
@@ -95,11 +97,7 @@ fn go<K: Kernel, B: Boundary>(
 
 /// Relaxes a `random` set into a glass (`generator = "glass"`): damped SPH
 /// steps of an isothermal gas with the scene's kernel and neighbour number.
-pub fn relax_glass(
-    plan: &RunPlan,
-    comm: &Comm,
-    init: InitialState,
-) -> Result<InitialState, String> {
+pub fn relax_glass(plan: &RunPlan, comm: &Comm, init: InitialState) -> Result<InitialState> {
     let sim_box = init.sim_box;
     let glass = periodic_glass(plan, comm, init)?;
     let u = vec![plan.loaded.scene.initial_conditions.internal_energy; glass.len()];
@@ -113,8 +111,8 @@ fn periodic_glass(
     plan: &RunPlan,
     comm: &Comm,
     init: InitialState,
-) -> Result<crate::particles::Particles, String> {
-    use super::simulation::{relaxation_plan, RELAX_STEPS};
+) -> Result<crate::particles::Particles> {
+    use super::relax::{relaxation_plan, RELAX_STEPS};
     let steps = plan
         .loaded
         .scene
@@ -150,11 +148,7 @@ fn fresh_set(relaxed: crate::particles::Particles, u: Vec<f64>) -> crate::partic
 /// the lattice start. The weights' sum is taken in ID order over every
 /// rank's weighted particles, so that any number of ranks deposits the
 /// same bits.
-pub fn relax_sedov_glass(
-    plan: &RunPlan,
-    comm: &Comm,
-    init: InitialState,
-) -> Result<InitialState, String> {
+pub fn relax_sedov_glass(plan: &RunPlan, comm: &Comm, init: InitialState) -> Result<InitialState> {
     let ic = &plan.loaded.scene.initial_conditions;
     let sim_box = init.sim_box;
     let glass = periodic_glass(plan, comm, init)?;
@@ -186,7 +180,8 @@ pub fn relax_sedov_glass(
             "{}: no particle of the glass lies within the blast's support; raise \
              initial_conditions.n_particles or sph.neighbours.n",
             plan.loaded.path.display()
-        ));
+        )
+        .into());
     }
     crate::problems::apply_blast(&mut parts, &w, total, energy);
     Ok(InitialState { parts, sim_box })
@@ -204,8 +199,8 @@ pub fn relax_star(
     k: f64,
     gamma: f64,
     steps: u64,
-) -> Result<InitialState, String> {
-    use super::simulation::star_relaxation_plan;
+) -> Result<InitialState> {
+    use super::relax::star_relaxation_plan;
     let rplan = star_relaxation_plan(plan, k, gamma)?;
     let star = relaxed(&rplan, comm, init, Open, steps)?;
     let u: Vec<f64> = star
@@ -226,7 +221,7 @@ fn relaxed<B: Boundary>(
     init: InitialState,
     bnd: B,
     steps: u64,
-) -> Result<crate::particles::Particles, String> {
+) -> Result<crate::particles::Particles> {
     let opts = RunOptions {
         out_dir: std::path::PathBuf::new(),
         verbose: false,
@@ -244,43 +239,5 @@ fn relaxed<B: Boundary>(
         KernelKind::CubicSpline => {
             Simulation::<CubicSpline, B>::new(rplan, comm, &opts, init, bnd).relax(steps)
         }
-    }
-}
-
-/// `consph interpolate`: the accuracy of the scene's correction on its
-/// initial particles (one rank).
-pub fn interpolate(plan: &RunPlan, comm: &Comm) -> Result<super::InterpolationReport, String> {
-    if comm.size() > 1 {
-        return Err(format!(
-            "consph interpolate runs on one rank ({} given): it measures one particle set",
-            comm.size()
-        ));
-    }
-    let init = initial_particles(plan, comm)?;
-    let opts = RunOptions {
-        out_dir: std::path::PathBuf::new(),
-        verbose: false,
-    };
-    let b = init.sim_box;
-    macro_rules! go {
-        ($K:ty, $bnd:expr) => {{
-            let mut sim = Simulation::<$K, _>::new(plan, comm, &opts, init, $bnd);
-            crate::with_correction!(plan.loaded.scene.sph.correction, C => sim.interpolation::<C>())
-        }};
-    }
-    macro_rules! by_boundary {
-        ($K:ty) => {
-            if b.periodic {
-                go!($K, Periodic { size: b.size })
-            } else {
-                go!($K, Open)
-            }
-        };
-    }
-    match plan.loaded.scene.sph.kernel {
-        KernelKind::WendlandC2 => by_boundary!(WendlandC2),
-        KernelKind::WendlandC4 => by_boundary!(WendlandC4),
-        KernelKind::WendlandC6 => by_boundary!(WendlandC6),
-        KernelKind::CubicSpline => by_boundary!(CubicSpline),
     }
 }

@@ -7,6 +7,7 @@ use crate::comm::Comm;
 use crate::eos::Eos;
 use crate::neighbours::SimBox;
 use crate::particles::{listed, particles_count, Particles, MAX_LISTED};
+use crate::Result;
 use std::path::Path;
 
 /// The rank that checks `id` for duplicates (a multiplicative hash, so
@@ -29,7 +30,7 @@ fn smallest(comm: &Comm, mut local: Vec<u64>) -> Vec<u64> {
 /// Refuses IDs that occur more than once in the file, also in different
 /// ranks' slabs: each ID goes to the rank its hash names, which finds the
 /// repeats among those it holds.
-pub fn check_unique_ids(comm: &Comm, ids: &[u64], file: &Path) -> Result<(), String> {
+pub fn check_unique_ids(comm: &Comm, ids: &[u64], file: &Path) -> Result<()> {
     let ranks = comm.size();
     let mut held = if ranks == 1 {
         ids.to_vec()
@@ -61,7 +62,8 @@ pub fn check_unique_ids(comm: &Comm, ids: &[u64], file: &Path) -> Result<(), Str
          needs its own ID",
         file.display(),
         listed(&examples)
-    ))
+    )
+    .into())
 }
 
 /// Periodic boxes: refuses particles outside `[0, L]` in some coordinate
@@ -73,7 +75,7 @@ pub fn check_inside_box(
     sim_box: &SimBox,
     wrap: bool,
     file: &Path,
-) -> Result<(), String> {
+) -> Result<()> {
     let size = sim_box.size;
     let outside = |x: &[f64; 3]| (0..3).any(|d| !(x[d] >= 0.0 && x[d] <= size[d]));
     let out: Vec<usize> = (0..parts.len())
@@ -102,7 +104,8 @@ pub fn check_inside_box(
             at[1],
             at[2],
             listed(&examples)
-        ));
+        )
+        .into());
     }
     for x in parts.pos.iter_mut() {
         for d in 0..3 {
@@ -119,7 +122,7 @@ pub fn check_internal_energy(
     parts: &Particles,
     eos: &Eos,
     source: &str,
-) -> Result<(), String> {
+) -> Result<()> {
     if !eos.has_energy_equation() {
         return Ok(());
     }
@@ -137,7 +140,8 @@ pub fn check_internal_energy(
          (P = (γ − 1) ρ u)",
         particles_count(n as usize),
         listed(&examples)
-    ))
+    )
+    .into())
 }
 
 #[cfg(test)]

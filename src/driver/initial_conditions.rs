@@ -4,11 +4,12 @@ use super::initial_particles;
 use crate::comm::Comm;
 use crate::io::snapshot::{write_snapshot_ranks, SnapshotMeta};
 use crate::scene::RunPlan;
+use crate::Result;
 use std::path::Path;
 
 /// Writes the plan's initial particles to `out` (atomically; each rank
 /// writes its slab, rows in the generator's or the input file's order).
-pub fn write_initial_conditions(plan: &RunPlan, comm: &Comm, out: &Path) -> Result<(), String> {
+pub fn write_initial_conditions(plan: &RunPlan, comm: &Comm, out: &Path) -> Result<()> {
     let init = initial_particles(plan, comm)?;
     comm.root_ok(
         || match out.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -27,5 +28,5 @@ pub fn write_initial_conditions(plan: &RunPlan, comm: &Comm, out: &Path) -> Resu
         // the snapshots of a run.
         force: None,
     };
-    write_snapshot_ranks(comm, out, &init.parts, &meta)
+    Ok(write_snapshot_ranks(comm, out, &init.parts, &meta)?)
 }

@@ -1,25 +1,49 @@
 //! The driver: the one place that knows the order of a step.
 //!
 //! `run` makes the choices of the plan once — kernel × boundary — and hands
-//! over to a monomorphised [`Simulation`]; no per-pair code branches on them.
+//! over to a monomorphised [`Simulation`]: one [`State`], and the step as
+//! the [`stages::Sequence`] of the plan's stages. No per-pair code branches
+//! on a choice.
+//!
+//! * `state.rs`: [`State`] (what a run changes) and [`Ctx`] (what it reads);
+//! * `stages/`: one file per stage of a step, behind [`stages::Stage`];
+//! * `simulation.rs`: the run loop — initial state, blocks, steps;
+//! * `blocks.rs`: where a block of steps begins, synchronisation;
+//! * `report.rs`: diagnostics rows, snapshots, the run's summary;
+//! * `checkpointing.rs`, `restart.rs`: checkpoints and the restart;
+//! * `setup.rs`, `initial_conditions.rs`, `ic_checks.rs`, `relax.rs`:
+//!   the initial particles (and their relaxation into a glass or a star);
+//! * `dispatch.rs`: the one `match` from the plan's enums to a
+//!   monomorphised simulation; `bars.rs`: progress bars;
+//!   `density_marks.rs`: the peak densities that trigger snapshots;
+//!   `output.rs`: the diagnostics row's columns.
 
+mod bars;
+mod blocks;
+mod checkpointing;
+mod density_marks;
 mod dispatch;
 mod ic_checks;
 mod initial_conditions;
 mod output;
+mod relax;
+mod report;
 mod restart;
 mod setup;
 mod simulation;
+pub mod stages;
+mod state;
 
-pub use dispatch::{interpolate, run};
+pub use dispatch::run;
 pub use initial_conditions::write_initial_conditions;
 pub use output::Work;
+pub use relax::{relaxation_plan, star_relaxation_plan, RELAX_STEPS};
+pub use report::RunSummary;
 pub use restart::{restart_plan, RestartArgs};
 pub use setup::{global_bounding, initial_particles, InitialState};
-pub use simulation::{
-    append_interpolation_csv, interpolation_csv, InterpolationReport, InterpolationRow, RunSummary,
-    Simulation,
-};
+pub use simulation::Simulation;
+pub use stages::pipeline;
+pub use state::{Computed, CorrectionState, Ctx, Scratch, State, Traffic};
 
 use std::path::PathBuf;
 

@@ -6,7 +6,9 @@
 //! directions (e.g. White 1996; Price 2012, §5.3 on the initial
 //! conditions of SPH tests).
 
-use super::Simulation;
+use super::blocks;
+use super::simulation::Simulation;
+use super::stages::{advance, KickStage};
 use crate::eos::Eos;
 use crate::hydro::correction::CorrectionKind;
 use crate::hydro::force::ViscosityParams;
@@ -14,6 +16,7 @@ use crate::kernel::Kernel;
 use crate::neighbours::Boundary;
 use crate::particles::Particles;
 use crate::scene::{HydroPlan, RunPlan};
+use crate::Result;
 
 /// Fraction of the velocity kept after each relaxation step.
 const KEEP: f64 = 0.9;
@@ -41,12 +44,12 @@ pub fn relaxation_plan(plan: &RunPlan) -> RunPlan {
 
 /// The plan of a star's relaxation: the scene's kernel, neighbour number
 /// and gravity (required), P = K ρ^γ, α = 1 viscosity.
-pub fn star_relaxation_plan(plan: &RunPlan, k: f64, gamma: f64) -> Result<RunPlan, String> {
+pub fn star_relaxation_plan(plan: &RunPlan, k: f64, gamma: f64) -> Result<RunPlan> {
     if plan.gravity.is_none() {
-        return Err(format!(
+        return Err(crate::Error::Msg(format!(
             "{}: relaxing a star needs [gravity] (it holds the star together); add it",
             plan.loaded.path.display()
-        ));
+        )));
     }
     let mut p = plan.clone();
     p.hydro = Some(HydroPlan {
@@ -61,20 +64,19 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
     /// Relaxes the particles for `steps` damped steps and returns them at
     /// rest (this rank's, in key order), with their last H as a first
     /// guess for the run that uses the glass.
-    pub fn relax(mut self, steps: u64) -> Result<Particles, String> {
-        let mut traffic = self.traffic();
-        self.compute(&mut traffic)?;
+    pub fn relax(mut self, steps: u64) -> Result<Particles> {
+        let kicks = KickStage::of(self.cx.plan);
+        self.compute()?;
         for _ in 0..steps {
             // One global step each, as long as the criteria allow.
-            let dt = self.smallest_target();
-            self.start_block(dt, false);
-            self.advance();
-            self.step += 1;
-            let mut traffic = self.traffic();
-            self.compute(&mut traffic)?;
-            self.close_kicks();
-            let own = self.halo.local.clone();
-            for v in &mut self.parts.vel[own] {
+            let dt = blocks::smallest_target(&self.cx, &self.st);
+            blocks::start_block(&mut self.st, dt, false);
+            advance(&self.cx, &mut self.st);
+            self.st.step += 1;
+            self.compute()?;
+            kicks.close_kicks(&mut self.st);
+            let own = self.st.halo.local.clone();
+            for v in &mut self.st.parts.vel[own] {
                 *v = v.map(|x| x * KEEP);
             }
         }

@@ -6,6 +6,7 @@ use crate::comm::Comm;
 use crate::io::checkpoint::{checkpoint_path, read_checkpoint, Checkpoint};
 use crate::io::{ParamValue, RESTART_FREE_KEYS};
 use crate::scene::{load_scene, resolve_plan, scene_from_text, RunPlan};
+use crate::Result;
 use std::path::{Path, PathBuf};
 
 /// What the user gave besides `--restart DIR`.
@@ -20,11 +21,7 @@ pub struct RestartArgs<'a> {
 
 /// This rank's share of the checkpoint in `dir`, and the plan to go on
 /// with. Every rank returns the same verdict.
-pub fn restart_plan(
-    comm: &Comm,
-    dir: &Path,
-    args: &RestartArgs,
-) -> Result<(RunPlan, Checkpoint), String> {
+pub fn restart_plan(comm: &Comm, dir: &Path, args: &RestartArgs) -> Result<(RunPlan, Checkpoint)> {
     let read = read_checkpoint(&checkpoint_path(dir), comm.rank(), comm.size());
     comm.all_ok(read.as_ref().map(|_| ()).map_err(Clone::clone))?;
     let cp = read?;
@@ -52,7 +49,8 @@ pub fn restart_plan(
             checkpoint_path(dir).display(),
             changed.join("\n"),
             RESTART_FREE_KEYS.join(" and ")
-        ));
+        )
+        .into());
     }
     Ok((plan, cp))
 }

@@ -13,6 +13,7 @@ use crate::neighbours::{extremes, SimBox};
 use crate::particles::{check_fields, Particles};
 use crate::problems::{generate, BoundaryKind, GasContext, Generator, Positions};
 use crate::scene::RunPlan;
+use crate::Result;
 
 /// This rank's particles and the global box.
 pub struct InitialState {
@@ -24,10 +25,9 @@ pub struct InitialState {
 
 /// Builds this rank's slab of the plan's initial particles; a failure on
 /// any rank stops all of them with one message.
-pub fn initial_particles(plan: &RunPlan, comm: &Comm) -> Result<InitialState, String> {
+pub fn initial_particles(plan: &RunPlan, comm: &Comm) -> Result<InitialState> {
     let local = build(plan, comm.rank(), comm.size());
-    comm.all_ok(local.as_ref().map(|_| ()).map_err(|e| e.clone()))?;
-    let mut init = local?;
+    let mut init = comm.agree(local)?;
     let ic = &plan.loaded.scene.initial_conditions;
     let source = match &plan.ic_file {
         Some(path) => {
@@ -48,7 +48,8 @@ pub fn initial_particles(plan: &RunPlan, comm: &Comm) -> Result<InitialState, St
              self-gravity in a periodic box needs Ewald summation, which consph does not \
              have; set initial_conditions.boundary = \"open\" or drop [gravity]",
             plan.loaded.path.display()
-        ));
+        )
+        .into());
     }
     if !init.sim_box.periodic {
         init.sim_box = global_bounding(comm, &init.parts);
@@ -80,7 +81,7 @@ fn slab(n: usize, rank: usize, ranks: usize) -> Vec<usize> {
     (n * rank / ranks..n * (rank + 1) / ranks).collect()
 }
 
-fn build(plan: &RunPlan, rank: usize, ranks: usize) -> Result<InitialState, String> {
+fn build(plan: &RunPlan, rank: usize, ranks: usize) -> Result<InitialState> {
     let ic = &plan.loaded.scene.initial_conditions;
     let (parts, sim_box) = if ic.generator == Generator::File {
         let path = plan.ic_file.as_ref().expect("resolved IC file");
@@ -99,7 +100,8 @@ fn build(plan: &RunPlan, rank: usize, ranks: usize) -> Result<InitialState, Stri
                         "{}: a periodic box needs Header/BoxSize or \
                          initial_conditions.box_size",
                         path.display()
-                    ))
+                    )
+                    .into())
                 }
             };
             SimBox {

@@ -7,3 +7,4 @@ pub mod density;
 pub mod force;
 pub mod params;
 pub mod partition_of_unity;
+pub mod switches;

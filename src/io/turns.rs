@@ -70,10 +70,10 @@ impl Turns<'_> {
         }
         if comm.is_root() {
             match &status {
-                Ok(()) => status = commit_atomic(path),
+                Ok(()) => status = commit_atomic(path).map_err(Into::into),
                 Err(_) => discard_atomic(path),
             }
         }
-        comm.all_ok(status)
+        comm.all_ok(status).map_err(|e| e.to_string())
     }
 }

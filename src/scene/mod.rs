@@ -17,7 +17,7 @@ pub use jeans::{
 };
 pub use locate::key_line;
 pub use overrides::{apply_override, parse_override};
-pub use plan::{resolve_plan, GravityPlan, HydroPlan, RunPlan, Stage};
+pub use plan::{resolve_plan, GravityPlan, HydroPlan, RunPlan};
 
 use crate::domain::DomainParams;
 use crate::eos::EosParams;

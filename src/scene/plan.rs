@@ -3,6 +3,7 @@
 //! and at the start of a run.
 
 use super::LoadedScene;
+use crate::diagnostics::StageId;
 use crate::eos::Eos;
 use crate::gravity::GravityParams;
 use crate::hydro::correction::CorrectionKind;
@@ -14,85 +15,6 @@ use crate::units::{Units, UnitsParams};
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-
-/// A stage of a step; each has a timer (`wall_<name>` in diagnostics.csv).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Stage {
-    /// Ballistic drift (scenes with `time.end > 0`).
-    Drift,
-    /// Hilbert keys, key ranges, migration, key order, particle groups.
-    Domain,
-    /// Ghosts of remote particles within reach, and their refresh.
-    Halo,
-    /// The k-d tree over the particles.
-    Tree,
-    /// Smoothing-length solve and density.
-    Density,
-    /// The partition-of-unity pass (density-only scenes).
-    PartitionOfUnity,
-    /// Equation of state: pressures and sound speeds.
-    Eos,
-    /// The consistency correction (`sph.correction`).
-    Correction,
-    /// Hydrodynamic forces (pressure, viscosity, conduction).
-    Force,
-    /// Self-gravity: the tree (or direct summation) across ranks.
-    Gravity,
-    /// The kicks of the kick–drift–kick leapfrog, and the time step.
-    Kick,
-    /// Snapshots and diagnostics.
-    Io,
-}
-
-impl Stage {
-    /// Timer name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Stage::Drift => "drift",
-            Stage::Domain => "domain",
-            Stage::Halo => "halo",
-            Stage::Tree => "tree",
-            Stage::Density => "density",
-            Stage::PartitionOfUnity => "pou",
-            Stage::Eos => "eos",
-            Stage::Correction => "correction",
-            Stage::Force => "force",
-            Stage::Gravity => "gravity",
-            Stage::Kick => "kick",
-            Stage::Io => "io",
-        }
-    }
-
-    /// What the stage does, for the pipeline listing.
-    pub fn describe(self) -> &'static str {
-        match self {
-            Stage::Drift => "to the next end of a step: x ← x + v_½ dt (wrapped in a periodic box); v, u, ρ, H predicted between kicks",
-            Stage::Domain => {
-                "Hilbert keys, work-balanced key ranges, migration, key order, compact groups"
-            }
-            Stage::Halo => {
-                "ghosts of remote particles within reach (widened when H outgrows it); H, ρ, Ω refreshed"
-            }
-            Stage::Tree => "k-d tree (kiddo) over the groups' centres, periodic images",
-            Stage::Density => "per-particle h solve (Newton–bisection) and density by summation",
-            Stage::PartitionOfUnity => "M0, its gradient G and first moment M1 per particle",
-            Stage::Eos => "pressure and sound speed per particle; ghosts refreshed",
-            Stage::Correction => {
-                "sph.correction: Shepard factors after the density (ρ ← ρ/S), or each \
-                 particle's corrected-gradient matrix after the M0 pass (fallbacks counted)"
-            }
-            Stage::Force => {
-                "pressure (grad-h) + viscosity (+ conduction) over r < max(H_a, H_b), du/dt"
-            }
-            Stage::Gravity => {
-                "octree with quadrupoles, essential trees from every rank, softened walk; \
-                 a, φ and the acceleration step"
-            }
-            Stage::Kick => "half kicks at each particle's step ends; bins from the Courant, acceleration and energy criteria and the limiter",
-            Stage::Io => "HDF5 snapshot and diagnostics.csv row",
-        }
-    }
-}
 
 /// A resolved run.
 #[derive(Debug, Clone)]
@@ -109,8 +31,6 @@ pub struct RunPlan {
     pub n_neighbours: f64,
     /// The IC file, for `generator = "file"`, resolved.
     pub ic_file: Option<PathBuf>,
-    /// Stages in step order.
-    pub pipeline: Vec<Stage>,
     /// The resolved scene as dotted keys (`/Parameters`).
     pub params: Vec<(String, ParamValue)>,
     /// Hydrodynamics, when `[hydro]` is present.
@@ -309,38 +229,6 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
     });
     let table = toml::Table::try_from(&resolved).map_err(|e| format!("internal: {e}"))?;
     let params = flatten_params(&table);
-    let mut pipeline = vec![];
-    let stepping = s.time.end > 0.0;
-    let forces = hydro.is_some() || gravity.is_some();
-    if stepping && forces {
-        pipeline.push(Stage::Kick);
-    }
-    if stepping {
-        pipeline.push(Stage::Drift);
-    }
-    pipeline.push(Stage::Domain);
-    // Gravity with fixed softening and no gas needs no densities.
-    if hydro.is_some() || gravity.is_none() {
-        pipeline.extend([Stage::Halo, Stage::Tree, Stage::Density]);
-        let correction = s.sph.correction;
-        if correction.shepard() {
-            pipeline.push(Stage::Correction);
-        }
-        if hydro.is_some() {
-            pipeline.push(Stage::Eos);
-        }
-        pipeline.push(Stage::PartitionOfUnity);
-        if hydro.is_some() && !correction.shepard() && correction != CorrectionKind::None {
-            pipeline.push(Stage::Correction);
-        }
-    }
-    if hydro.is_some() {
-        pipeline.push(Stage::Force);
-    }
-    if gravity.is_some() {
-        pipeline.push(Stage::Gravity);
-    }
-    pipeline.push(Stage::Io);
     let mut loaded = loaded;
     loaded.scene.initial_conditions.cloud = cloud;
     Ok(RunPlan {
@@ -349,7 +237,6 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
         n_particles,
         n_neighbours: n,
         ic_file,
-        pipeline,
         params,
         hydro,
         gravity,
@@ -407,8 +294,9 @@ fn find_ic_file(file: &str, scene_path: &Path) -> Result<PathBuf, String> {
 }
 
 impl RunPlan {
-    /// The text `consph check` prints: parameters, pipeline, cost estimate.
-    pub fn describe(&self, ranks: usize, threads: usize) -> String {
+    /// The text `consph check` prints: parameters, the stages of a step
+    /// (`pipeline`, as `driver::pipeline` lists them), cost estimate.
+    pub fn describe(&self, ranks: usize, threads: usize, pipeline: &[StageId]) -> String {
         let mut s = String::new();
         let _ = writeln!(
             s,
@@ -476,7 +364,7 @@ impl RunPlan {
         } else {
             let _ = writeln!(s, "pipeline (density only: no forces, no time integration)");
         }
-        for st in &self.pipeline {
+        for st in pipeline {
             let _ = writeln!(s, "  {:<8} {}", st.name(), st.describe());
         }
         let c = self.loaded.scene.sph.correction();
@@ -570,9 +458,10 @@ impl RunPlan {
 }
 
 impl RunPlan {
-    /// The short header a run prints at its start.
-    pub fn summary(&self, ranks: usize, threads: usize) -> String {
-        let stages: Vec<&str> = self.pipeline.iter().map(|s| s.name()).collect();
+    /// The short header a run prints at its start, with the stages of a
+    /// step (`pipeline`).
+    pub fn summary(&self, ranks: usize, threads: usize, pipeline: &[StageId]) -> String {
+        let stages: Vec<&str> = pipeline.iter().map(|s| s.name()).collect();
         let mut s = format!(
             "consph {}: N = {}, n = {:.2} ({}), {} rank(s) × {} thread(s)\n  pipeline: {}\n",
             self.name,

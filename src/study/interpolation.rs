@@ -4,7 +4,8 @@
 //! their gradients (and second derivatives, where the scheme has them), and
 //! the partition of unity, with the cost of the correction's passes.
 
-use super::{Simulation, Traffic};
+use crate::driver::stages::{shepard_factors, shepard_m0, DensityStage, DomainStage, Stage};
+use crate::driver::Simulation;
 use crate::hydro::correction::{
     build_corrections, interpolate_field, Correction, CorrectionKind, Interpolant,
 };
@@ -12,6 +13,7 @@ use crate::hydro::partition_of_unity::partition_of_unity;
 use crate::kernel::Kernel;
 use crate::math::Vec3;
 use crate::neighbours::Boundary;
+use crate::Result;
 use std::f64::consts::PI;
 use std::time::Instant;
 
@@ -152,119 +154,119 @@ fn errors<const N: usize>(got: &[[f64; N]], want: &[[f64; N]], sel: &[bool]) -> 
     ((e2 / w2).sqrt(), emax / rms_w)
 }
 
-impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
-    /// The figures of [`InterpolationReport`] with the correction `C`.
-    pub fn interpolation<C: Correction>(&mut self) -> Result<InterpolationReport, String> {
-        let mut traffic = Traffic::default();
-        // Every particle is at the end of its step: all are computed.
-        let tick = self.clock.tick;
-        self.parts.tick_end.fill(tick);
-        self.domain(&mut traffic)?;
-        let (_, tree) = self.density(&mut traffic)?;
-        let all = self.active();
-        let groups = self.active_groups(&all);
-        let p = &mut self.parts;
-        partition_of_unity::<K, B, false, false>(&self.bnd, p, &groups, &all, &tree, &());
-        let plain_m0 = p.m0.clone();
-        let t = Instant::now();
-        if C::SHEPARD {
-            self.shepard_stage(&tree);
-            partition_of_unity::<K, B, false, false>(
-                &self.bnd,
-                &mut self.parts,
-                &groups,
-                &all,
-                &tree,
-                &(),
-            );
-            self.shepard_m0();
+/// The figures of [`InterpolationReport`] with kernel `K` and the
+/// correction `C`, on the particles of `sim` (its initial state).
+pub fn interpolation<K: Kernel, B: Boundary, C: Correction>(
+    sim: &mut Simulation<'_, K, B>,
+) -> Result<InterpolationReport> {
+    let (cx, st) = sim.parts_mut();
+    // Every particle is at the end of its step: all are computed.
+    let tick = st.clock.tick;
+    st.parts.tick_end.fill(tick);
+    Stage::<K, B>::run(&mut DomainStage, cx, st)?;
+    Stage::<K, B>::run(&mut DensityStage::<K>::new(), cx, st)?;
+    let tree = st.scratch.tree.take().expect("the density stage's tree");
+    let all = st.active();
+    let groups = st.active_groups(&all);
+    let p = &mut st.parts;
+    partition_of_unity::<K, B, false, false>(&cx.bnd, p, &groups, &all, &tree, &());
+    let plain_m0 = p.m0.clone();
+    let t = Instant::now();
+    let tree = match C::SHEPARD {
+        true => {
+            st.scratch.tree = Some(tree);
+            shepard_factors::<K, B>(cx, st);
+            let tree = st.scratch.tree.take().expect("the tree, given back");
+            let p = &mut st.parts;
+            partition_of_unity::<K, B, false, false>(&cx.bnd, p, &groups, &all, &tree, &());
+            shepard_m0(st);
+            tree
         }
-        let max = self.plan.loaded.scene.sph.correction().max_condition;
-        let built = build_corrections::<K, B, C>(&self.bnd, &self.parts, &groups, &all, &tree, max);
-        let correction_seconds = t.elapsed().as_secs_f64();
-        let p = &self.parts;
-        let order: Vec<usize> = groups.iter().flat_map(|g| g.range()).collect();
-        // Away from boundaries: every particle of a periodic box, else
-        // those farther than H from the particles' bounding box.
-        let b = &self.sim_box;
-        let interior: Vec<bool> = order
-            .iter()
-            .map(|&i| {
-                b.periodic
-                    || (0..3).all(|d| {
-                        let x = p.pos[i][d];
-                        x - b.lo[d] > p.h[i] && b.lo[d] + b.size[d] - x > p.h[i]
-                    })
-            })
-            .collect();
-        let n_interior = interior.iter().filter(|&&s| s).count();
-        if n_interior == 0 {
-            return Err(format!(
-                "no particle lies farther than H from the boundary ({} particles, periodic: {})",
-                order.len(),
-                b.periodic
-            ));
-        }
-        let stat = |m: &[f64]| {
-            let vals: Vec<f64> = order
-                .iter()
-                .zip(&interior)
-                .filter(|(_, &s)| s)
-                .map(|(&i, _)| m[i])
-                .collect();
-            let mean = vals.iter().sum::<f64>() / vals.len() as f64;
-            let var = vals.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / vals.len() as f64;
-            (mean, var.sqrt())
-        };
-        let (m0_mean, sigma_m0) = stat(&p.m0);
-        let (_, sigma_m0_plain) = stat(&plain_m0);
-        let mut rows = Vec::new();
-        for tf in TestFunction::all(b.lo, b.size) {
-            let out: Vec<Interpolant> =
-                interpolate_field::<K, B, C>(&self.bnd, p, &groups, &tree, &built, &|x| {
-                    tf.value(x)
-                });
-            let xs: Vec<Vec3> = order.iter().map(|&i| p.pos[i]).collect();
-            let f: Vec<[f64; 1]> = out.iter().map(|o| [o.f]).collect();
-            let fw: Vec<[f64; 1]> = xs.iter().map(|&x| [tf.value(x)]).collect();
-            let g: Vec<Vec3> = out.iter().map(|o| o.grad).collect();
-            let gw: Vec<Vec3> = xs.iter().map(|&x| tf.gradient(x)).collect();
-            let (err_f, _) = errors(&f, &fw, &interior);
-            let (err_grad, max_err_grad) = errors(&g, &gw, &interior);
-            let (err_hess, max_err_hess) = match out.first().and_then(|o| o.hess) {
-                Some(_) if tf.name != "linear" => {
-                    let h: Vec<[f64; 6]> = out.iter().map(|o| o.hess.unwrap_or([0.0; 6])).collect();
-                    let hw: Vec<[f64; 6]> = xs.iter().map(|&x| tf.hessian(x)).collect();
-                    errors(&h, &hw, &interior)
-                }
-                _ => (f64::NAN, f64::NAN),
-            };
-            rows.push(InterpolationRow {
-                function: tf.name,
-                err_f,
-                err_grad,
-                max_err_grad,
-                err_hess,
-                max_err_hess,
-            });
-        }
-        let neighbours_mean =
-            order.iter().map(|&i| p.neighbours[i] as f64).sum::<f64>() / order.len() as f64;
-        let fallbacks = built.fallbacks;
-        debug_assert!(C::KIND != CorrectionKind::None || fallbacks == 0);
-        Ok(InterpolationReport {
-            n_particles: order.len(),
-            n_interior,
-            m0_mean,
-            sigma_m0,
-            sigma_m0_plain,
-            fallbacks,
-            shepard_steps: self.correction.shepard_steps,
-            correction_seconds,
-            neighbours_mean,
-            rows,
+        false => tree,
+    };
+    let max = cx.plan.loaded.scene.sph.correction().max_condition;
+    let built = build_corrections::<K, B, C>(&cx.bnd, &st.parts, &groups, &all, &tree, max);
+    let correction_seconds = t.elapsed().as_secs_f64();
+    let p = &st.parts;
+    let order: Vec<usize> = groups.iter().flat_map(|g| g.range()).collect();
+    // Away from boundaries: every particle of a periodic box, else
+    // those farther than H from the particles' bounding box.
+    let b = &st.sim_box;
+    let interior: Vec<bool> = order
+        .iter()
+        .map(|&i| {
+            b.periodic
+                || (0..3).all(|d| {
+                    let x = p.pos[i][d];
+                    x - b.lo[d] > p.h[i] && b.lo[d] + b.size[d] - x > p.h[i]
+                })
         })
+        .collect();
+    let n_interior = interior.iter().filter(|&&s| s).count();
+    if n_interior == 0 {
+        return Err(crate::Error::Msg(format!(
+            "no particle lies farther than H from the boundary ({} particles, periodic: {})",
+            order.len(),
+            b.periodic
+        )));
     }
+    let stat = |m: &[f64]| {
+        let vals: Vec<f64> = order
+            .iter()
+            .zip(&interior)
+            .filter(|(_, &s)| s)
+            .map(|(&i, _)| m[i])
+            .collect();
+        let mean = vals.iter().sum::<f64>() / vals.len() as f64;
+        let var = vals.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / vals.len() as f64;
+        (mean, var.sqrt())
+    };
+    let (m0_mean, sigma_m0) = stat(&p.m0);
+    let (_, sigma_m0_plain) = stat(&plain_m0);
+    let mut rows = Vec::new();
+    for tf in TestFunction::all(b.lo, b.size) {
+        let out: Vec<Interpolant> =
+            interpolate_field::<K, B, C>(&cx.bnd, p, &groups, &tree, &built, &|x| tf.value(x));
+        let xs: Vec<Vec3> = order.iter().map(|&i| p.pos[i]).collect();
+        let f: Vec<[f64; 1]> = out.iter().map(|o| [o.f]).collect();
+        let fw: Vec<[f64; 1]> = xs.iter().map(|&x| [tf.value(x)]).collect();
+        let g: Vec<Vec3> = out.iter().map(|o| o.grad).collect();
+        let gw: Vec<Vec3> = xs.iter().map(|&x| tf.gradient(x)).collect();
+        let (err_f, _) = errors(&f, &fw, &interior);
+        let (err_grad, max_err_grad) = errors(&g, &gw, &interior);
+        let (err_hess, max_err_hess) = match out.first().and_then(|o| o.hess) {
+            Some(_) if tf.name != "linear" => {
+                let h: Vec<[f64; 6]> = out.iter().map(|o| o.hess.unwrap_or([0.0; 6])).collect();
+                let hw: Vec<[f64; 6]> = xs.iter().map(|&x| tf.hessian(x)).collect();
+                errors(&h, &hw, &interior)
+            }
+            _ => (f64::NAN, f64::NAN),
+        };
+        rows.push(InterpolationRow {
+            function: tf.name,
+            err_f,
+            err_grad,
+            max_err_grad,
+            err_hess,
+            max_err_hess,
+        });
+    }
+    let neighbours_mean =
+        order.iter().map(|&i| p.neighbours[i] as f64).sum::<f64>() / order.len() as f64;
+    let fallbacks = built.fallbacks;
+    debug_assert!(C::KIND != CorrectionKind::None || fallbacks == 0);
+    Ok(InterpolationReport {
+        n_particles: order.len(),
+        n_interior,
+        m0_mean,
+        sigma_m0,
+        sigma_m0_plain,
+        fallbacks,
+        shepard_steps: st.scratch.correction.shepard_steps,
+        correction_seconds,
+        neighbours_mean,
+        rows,
+    })
 }
 
 /// The header of `consph interpolate --out`.
@@ -311,7 +313,7 @@ pub fn interpolation_csv(plan: &crate::scene::RunPlan, r: &InterpolationReport) 
 
 /// Appends `rows` to the CSV file `path` (with the header when the file is
 /// new), in one write.
-pub fn append_interpolation_csv(path: &std::path::Path, rows: &[String]) -> Result<(), String> {
+pub fn append_interpolation_csv(path: &std::path::Path, rows: &[String]) -> Result<()> {
     use std::io::Write;
     let new = !path.exists();
     let mut text = String::new();
@@ -327,7 +329,7 @@ pub fn append_interpolation_csv(path: &std::path::Path, rows: &[String]) -> Resu
         .create(true)
         .append(true)
         .open(path)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+        .map_err(|e| crate::Error::file(path, e.to_string()))?;
     f.write_all(text.as_bytes())
-        .map_err(|e| format!("{}: {e}", path.display()))
+        .map_err(|e| crate::Error::file(path, e.to_string()))
 }

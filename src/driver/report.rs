@@ -1,0 +1,345 @@
+//! What a step reports: the diagnostics row (rank 0 writes
+//! `diagnostics.csv`), the snapshot when one is due, the check that every
+//! evolved field is finite (with the emergency snapshot when one is not),
+//! and the summary a finished run prints.
+
+use super::output::{diagnostics_row, Work};
+use super::simulation::Simulation;
+use super::state::Computed;
+use crate::comm::Comm;
+use crate::diagnostics::{conserved, Conserved, DiagnosticsCsv, PouStats, Timers};
+use crate::hydro::correction::CorrectionKind;
+use crate::hydro::density::DensityReport;
+use crate::io::snapshot::{snapshot_path, write_snapshot_ranks, ForceRows, SnapshotMeta};
+use crate::kernel::Kernel;
+use crate::math::Vec3;
+use crate::neighbours::Boundary;
+use crate::Result;
+use std::path::Path;
+use std::time::Instant;
+
+/// What a finished run reports.
+#[derive(Debug, Clone, Default)]
+pub struct RunSummary {
+    /// Global totals of the last step.
+    pub conserved: Conserved,
+    /// Partition-of-unity statistics of the last step.
+    pub pou: PouStats,
+    /// The density stage's work in the last step (all ranks).
+    pub density: DensityReport,
+    /// Kernel evaluations of the last step, all loops, all ranks.
+    pub pair_interactions: u64,
+    /// The last step's decomposition figures.
+    pub work: Work,
+    /// Steps taken after the initial state.
+    pub steps: u64,
+    /// Wall seconds per stage, over the whole run.
+    pub timers: Timers,
+}
+
+impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
+    /// Diagnostics of the state after a step (the work `c` of the
+    /// computation), and snapshot `snapshot` when given.
+    pub(super) fn report(
+        &mut self,
+        csv: &mut Option<DiagnosticsCsv>,
+        c: &Computed,
+        snapshot: Option<usize>,
+        t_step: Instant,
+    ) -> Result<RunSummary> {
+        let (comm, st) = (self.cx.comm, &mut self.st);
+        let cons = conserved(comm, &st.parts, st.halo.local.clone());
+        // This rank's work: every kernel evaluation, also those of groups
+        // that outgrew the halo and were solved again.
+        let pair_interactions = comm.sum_u64(c.work);
+        let gravity_interactions = comm.sum_u64(c.gravity);
+        let all = pair_interactions + gravity_interactions;
+        let mean_work = all as f64 / comm.size() as f64;
+        let imbalance = comm.max_u64(c.work + c.gravity) as f64 / mean_work.max(1.0);
+        st.block_work += c.work + c.gravity;
+        let traffic = st.scratch.traffic;
+        let work = Work {
+            pair_interactions,
+            gravity_interactions,
+            imbalance,
+            ghosts: comm.sum_u64(st.halo.n_ghosts() as u64),
+            halo_rounds: traffic.halo_rounds,
+            migrated: comm.sum_u64(traffic.migrated),
+            bytes_sent: comm.sum_u64(comm.bytes_sent() - traffic.bytes_before),
+        };
+        if let Some(index) = snapshot {
+            self.write_snapshot(index)?;
+        }
+        if self
+            .st
+            .step
+            .is_multiple_of(self.cx.plan.loaded.scene.output.diagnostics_every)
+        {
+            self.diagnostics(csv, &cons, c, &work, t_step)?;
+        }
+        Ok(RunSummary {
+            conserved: cons,
+            pou: c.pou,
+            density: global_report(comm, &c.density),
+            pair_interactions,
+            work,
+            steps: self.st.step,
+            timers: Timers::default(),
+        })
+    }
+
+    /// The diagnostics row of this step (rank 0 writes it; a failure there
+    /// stops every rank).
+    fn diagnostics(
+        &mut self,
+        csv: &mut Option<DiagnosticsCsv>,
+        cons: &Conserved,
+        c: &Computed,
+        work: &Work,
+        t_step: Instant,
+    ) -> Result<()> {
+        let (plan, comm, st) = (self.cx.plan, self.cx.comm, &self.st);
+        // Time bins: with forces, the particles per bin and those whose
+        // step ended (all of them at the start).
+        let bins = plan
+            .has_forces()
+            .then(|| super::blocks::bin_counts(&self.cx, st));
+        let woken = comm.sum_u64(st.woken);
+        // With gas: the heat viscosity made since the start (kept in u by
+        // an ideal gas, lost by a barotropic one).
+        let viscous_heat = plan.hydro.is_some().then(|| comm.sum_f64(st.viscous_heat));
+        let fallbacks = comm.sum_u64(c.fallbacks);
+        let shepard_steps = (plan.loaded.scene.sph.correction().kind
+            == CorrectionKind::ConsistentShepard)
+            .then_some(st.scratch.correction.shepard_steps);
+        // Every particle's energies are of this time only where every step
+        // ended: elsewhere the inactive particles' potentials are those of
+        // their last force computation, and e_pot and e_tot are left out
+        // (NaN) rather than mixing times.
+        let synchronised = bins
+            .as_ref()
+            .is_none_or(|(_, active)| *active == cons.n_particles);
+        if !comm.is_root() {
+            return comm.all_ok(Ok::<(), crate::Error>(()));
+        }
+        let (step, time, dt) = (st.step, st.time, st.scratch.dt);
+        let mut row = diagnostics_row(step, time, dt, cons, &c.pou, work, synchronised);
+        if let Some(heat) = viscous_heat {
+            row.push(("e_visc".into(), heat));
+        }
+        row.push(("correction_fallbacks".into(), fallbacks as f64));
+        if let Some(steps) = shepard_steps {
+            row.push(("shepard_iterations".into(), steps as f64));
+        }
+        if let Some((counts, active)) = bins {
+            row.push(("n_active".into(), active as f64));
+            row.push(("n_woken".into(), woken as f64));
+            for (k, n) in counts.iter().enumerate() {
+                row.push((format!("bin_{k:02}"), *n as f64));
+            }
+        }
+        // The sequence's timers, so that every row has the header's
+        // columns.
+        for id in self.seq.ids() {
+            row.push((format!("wall_{}", id.name()), st.timers.get(id)));
+        }
+        row.push(("wall_step".into(), t_step.elapsed().as_secs_f64()));
+        let r = match csv {
+            Some(c) => c.write_row(&row),
+            None => DiagnosticsCsv::create(&self.cx.opts.out_dir.join("diagnostics.csv"))
+                .and_then(|c| csv.insert(c).write_row(&row)),
+        };
+        comm.all_ok(r)
+    }
+
+    /// Creates folder `dir` (rank 0; `what` names it in the error),
+    /// agreed by every rank.
+    pub(super) fn make_dir(&self, dir: &Path, what: &str) -> Result<()> {
+        self.cx.comm.root_ok(|| {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| format!("cannot create {what} {}: {e}", dir.display()))
+        })
+    }
+
+    /// Snapshot `index` from every rank's particles, rows in global key
+    /// order.
+    pub(super) fn snapshot(&self, index: usize) -> Result<()> {
+        let out = &self.cx.opts.out_dir;
+        self.make_dir(out, "output folder")?;
+        let path = snapshot_path(out, index);
+        self.write_snapshot_file(&path)?;
+        if self.cx.opts.verbose && self.cx.comm.is_root() {
+            eprintln!("wrote {}", path.display());
+        }
+        Ok(())
+    }
+
+    /// Writes this rank's particles to the snapshot `path` (with the force
+    /// fields of `output.force_fields`).
+    fn write_snapshot_file(&self, path: &Path) -> Result<()> {
+        let plan = self.cx.plan;
+        let (hydro_acc, used) = self.force_field_rows();
+        let meta = SnapshotMeta {
+            time: self.st.time,
+            sim_box: &self.st.sim_box,
+            units: &plan.units,
+            params: &plan.params,
+            gravity: plan.gravity.is_some(),
+            force: plan.loaded.scene.output.force_fields.then(|| ForceRows {
+                hydro_acc: &hydro_acc,
+                correction_used: used.as_deref(),
+            }),
+        };
+        Ok(write_snapshot_ranks(
+            self.cx.comm,
+            path,
+            &self.st.particles(),
+            &meta,
+        )?)
+    }
+
+    /// The rows of `output.force_fields` that the particles do not hold,
+    /// in the order of [`State::particles`](super::State::particles): the
+    /// hydrodynamic acceleration (NaN where none was computed) and, with a
+    /// matrix correction, the flag of each particle's operator (empty
+    /// without the key).
+    fn force_field_rows(&self) -> (Vec<Vec3>, Option<Vec<u8>>) {
+        let (plan, st) = (self.cx.plan, &self.st);
+        if !plan.loaded.scene.output.force_fields {
+            return (Vec::new(), None);
+        }
+        let own = st.halo.local.clone();
+        let hydro_acc = match st.scratch.hydro_acc.len() == own.len() {
+            true => st.scratch.hydro_acc.clone(),
+            false => vec![[f64::NAN; 3]; own.len()],
+        };
+        let matrix = !matches!(
+            plan.loaded.scene.sph.correction().kind,
+            CorrectionKind::None | CorrectionKind::Shepard | CorrectionKind::ConsistentShepard
+        );
+        // `FLAG + C::WIDTH` floats per store index, the flag first (none
+        // built: empty).
+        let (data, n) = (&st.scratch.correction.built.data, st.parts.len());
+        let stride = match n > 0 && data.len() % n == 0 {
+            true => data.len() / n,
+            false => 0,
+        };
+        let used = matrix.then(|| {
+            own.map(|i| (stride > 0 && data[i * stride] == 1.0) as u8)
+                .collect()
+        });
+        (hydro_acc, used)
+    }
+
+    /// Every evolved field of this rank's particles is finite; else the
+    /// step, the first such particle's ID and the field.
+    pub(super) fn check_finite(&self) -> std::result::Result<(), String> {
+        let p = &self.st.parts;
+        for i in self.st.halo.local.clone() {
+            let bad = [
+                ("Coordinates", p.pos[i].iter().all(|x| x.is_finite())),
+                ("Velocities", p.vel[i].iter().all(|x| x.is_finite())),
+                ("InternalEnergy", p.u[i].is_finite()),
+                ("Density", p.rho[i].is_finite()),
+                ("SmoothingLength", p.h[i].is_finite()),
+                ("Pressure", p.pressure[i].is_finite()),
+                ("Acceleration", p.acc[i].iter().all(|x| x.is_finite())),
+                ("Potential", p.potential[i].is_finite()),
+            ]
+            .into_iter()
+            .find(|(_, ok)| !ok);
+            if let Some((field, _)) = bad {
+                return Err(format!(
+                    "step {}, t = {:.6e}: particle {} has a non-finite {field}",
+                    self.st.step, self.st.time, p.id[i]
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes `snapshot_emergency.hdf5` with the state as it is and returns
+    /// the message of the failed check (every rank agrees on it).
+    pub(super) fn emergency(&self, local: std::result::Result<(), String>) -> String {
+        let msg = self
+            .cx
+            .comm
+            .all_ok(local)
+            .err()
+            .unwrap_or_else(|| "non-finite values".into());
+        let out = &self.cx.opts.out_dir;
+        let path = out.join("snapshot_emergency.hdf5");
+        let written = self
+            .make_dir(out, "output folder")
+            .and_then(|()| self.write_snapshot_file(&path));
+        match written {
+            Ok(()) => format!("{msg}; the state is in {}", path.display()),
+            Err(e) => format!("{msg}; the emergency snapshot failed too: {e}"),
+        }
+    }
+}
+
+/// The density report summed over ranks.
+fn global_report(comm: &Comm, r: &DensityReport) -> DensityReport {
+    let s = comm.sum_u64s(&[
+        r.pair_interactions,
+        r.candidates,
+        r.queries,
+        r.near_lists,
+        r.total_iterations,
+    ]);
+    DensityReport {
+        pair_interactions: s[0],
+        candidates: s[1],
+        queries: s[2],
+        near_lists: s[3],
+        total_iterations: s[4],
+        max_iterations: comm.max_u64(r.max_iterations as u64) as u32,
+    }
+}
+
+impl RunSummary {
+    /// Human-readable stage timings and statistics.
+    pub fn report(&self) -> String {
+        let mut s = String::new();
+        for (stage, t) in self.timers.stages() {
+            s += &format!("  {:<8} {t:9.3} s\n", stage.name());
+        }
+        let w = &self.work;
+        s += &format!(
+            "  decomposition: imbalance {:.3}, {} ghosts, {} halo rounds, {} migrated, {:.3e} bytes sent\n",
+            w.imbalance, w.ghosts, w.halo_rounds, w.migrated, w.bytes_sent as f64
+        );
+        let d = &self.density;
+        let n = self.conserved.n_particles.max(1) as f64;
+        if self.work.gravity_interactions > 0 {
+            s += &format!(
+                "  gravity: {:.0} interactions per particle, E_pot = {:.6e}\n",
+                self.work.gravity_interactions as f64 / n,
+                self.conserved.e_pot
+            );
+        }
+        if self.pou.m0_mean.is_nan() {
+            // No density loop (gravity only, fixed softening).
+            return s;
+        }
+        s += &format!(
+            "  h solve: {:.2} iterations per particle (max {}), {:.3e} pair evaluations in all\n",
+            d.total_iterations as f64 / n,
+            d.max_iterations,
+            self.pair_interactions as f64
+        );
+        let p = &self.pou;
+        s += &format!(
+            "  M0 mean {:.6} σ {:.3e} [{:.6}, {:.6}]   G mean {:.3e}   M1 mean {:.3e}\n",
+            p.m0_mean, p.m0_std, p.m0_min, p.m0_max, p.grad_m0_mean, p.m1_mean
+        );
+        s += &format!(
+            "  neighbours mean {:.1} [{}, {}]\n",
+            self.conserved.neighbours_mean,
+            self.conserved.neighbours_min,
+            self.conserved.neighbours_max
+        );
+        s
+    }
+}

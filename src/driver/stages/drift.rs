@@ -1,0 +1,49 @@
+//! The drift stage (scenes with `time.end > 0`): the clock moves to the
+//! next end of a step on any rank, and every particle with it —
+//! positions with v_{½}, the predicted v and u, and the drifted ρ and H of
+//! the particles whose step goes on ([`crate::integrate::leapfrog`]). The
+//! ghosts are dropped.
+
+use super::Stage;
+use crate::diagnostics::StageId;
+use crate::domain::Halo;
+use crate::driver::{Ctx, State};
+use crate::integrate::bins::TICKS;
+use crate::integrate::leapfrog::drift;
+use crate::kernel::Kernel;
+use crate::neighbours::Boundary;
+use crate::Result;
+
+/// The drift.
+pub struct DriftStage;
+
+impl<K: Kernel, B: Boundary> Stage<K, B> for DriftStage {
+    fn id(&self) -> StageId {
+        StageId::Drift
+    }
+
+    fn run(&mut self, cx: &Ctx<'_, B>, st: &mut State) -> Result<()> {
+        st.scratch.dt = advance(cx, st);
+        Ok(())
+    }
+}
+
+/// Drifts every particle to the next end of a step; returns the time
+/// advanced.
+pub fn advance<B>(cx: &Ctx<'_, B>, st: &mut State) -> f64 {
+    let mut p = st.take_locals();
+    let next_local = p.tick_end.iter().copied().min().unwrap_or(TICKS);
+    let next = cx.comm.min_u64(next_local);
+    let dt_tick = st.clock.dt_tick();
+    let dt = (next - st.clock.tick) as f64 * dt_tick;
+    let gas = cx.plan.hydro.is_some();
+    for i in 0..p.len() {
+        drift(&mut p, i, dt, next, dt_tick, &st.sim_box, gas);
+    }
+    st.halo = Halo::none(cx.comm.size(), p.len());
+    st.parts = p;
+    st.clock.tick = next;
+    st.time = st.clock.time_at(next);
+    st.woken = 0;
+    dt
+}
