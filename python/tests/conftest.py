@@ -8,16 +8,23 @@ skip. Set ``CONSPH_BINARY`` to test another build.
 
 from __future__ import annotations
 
+import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
-SCRIPTS = Path(__file__).resolve().parents[2] / "scripts"
-sys.path.insert(0, str(SCRIPTS))
+# The consph package of this checkout (python/consph) comes first, before any
+# installed copy (scripts/setup installs it editable into .venv); the
+# processes the tests start (the scripts/ entry points, `python -c "import
+# consph"`) get the same through PYTHONPATH.
+PACKAGE_ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(PACKAGE_ROOT))
+os.environ["PYTHONPATH"] = os.pathsep.join(
+    [str(PACKAGE_ROOT)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])
 
-import consph_tools as ct  # noqa: E402
+from consph import tools as ct  # noqa: E402
 from snapshot_util import CASES, KERNEL_CASES, N_NEIGH, N_SMALL  # noqa: E402
 
 

@@ -17,7 +17,7 @@ import math
 
 import pytest
 
-import accuracy_cost as ac
+from consph.studies import accuracy_cost as ac
 
 
 @pytest.fixture(scope="module")

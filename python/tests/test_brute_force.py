@@ -7,7 +7,7 @@ import h5py
 import numpy as np
 import pytest
 
-import consph_tools as ct
+from consph import tools as ct
 from snapshot_util import CASES, KERNEL_CASES, text
 
 RTOL = 1e-9  # summation order only

@@ -52,7 +52,7 @@ import h5py
 import numpy as np
 import pytest
 
-import consph_tools as ct
+from consph import tools as ct
 
 SCENE = ct.REPO / "problems" / "boss_bodenheimer.toml"
 SETS = {

@@ -12,7 +12,7 @@ from __future__ import annotations
 import h5py
 import numpy as np
 
-import consph_tools as ct
+from consph import tools as ct
 
 UNIFORM_BOX = ct.REPO / "problems" / "uniform_box.toml"
 EVRARD = ct.REPO / "problems" / "evrard.toml"

@@ -38,8 +38,8 @@ import h5py
 import numpy as np
 import pytest
 
-import analyse_collapse as ac
-import consph_tools as ct
+import consph.collapse as ac
+from consph import tools as ct
 
 pytestmark = pytest.mark.slow
 

@@ -13,8 +13,8 @@ import sys
 import numpy as np
 import pytest
 
-import analyse_collapse as ac
-import consph_tools as ct
+import consph.collapse as ac
+from consph import tools as ct
 from synthetic import write_diagnostics, write_snapshot
 
 SCRIPT = ct.REPO / "scripts" / "analyse_collapse.py"

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import pytest
 
-import consph_tools as ct
+from consph import tools as ct
 
 SCENE = ct.REPO / "problems" / "boss_bodenheimer.toml"
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-import consph_tools as ct
+from consph import tools as ct
 
 EVRARD = ct.REPO / "problems" / "evrard.toml"
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import consph_tools as ct
+from consph import tools as ct
 
 PLUMMER = ct.REPO / "problems" / "plummer.toml"
 SETS = {"initial_conditions.n_particles": 4000, "time.end": 0.0,

@@ -22,13 +22,16 @@ import h5py
 import numpy as np
 import pytest
 
-import riemann_exact as rx
-import sedov_exact as sx
-import validate_sedov
-import validate_sod
+from consph import tools as ct
+from consph.exact import riemann as rx
+from consph.exact import sedov as sx
+from consph.validation import sedov as validate_sedov
+from consph.validation import sod as validate_sod
 
 SOD_LEFT, SOD_RIGHT = (1.0, 0.0, 1.0), (0.125, 0.0, 0.1)
 GAMMA = 5.0 / 3.0
+#: The command line of the Sod validation (a thin entry point of consph.validation.sod).
+VALIDATE_SOD = ct.REPO / "scripts" / "validation" / "validate_sod.py"
 
 
 # ----------------------------------------------------------------- Riemann --
@@ -238,7 +241,7 @@ def test_validate_sod_on_the_exact_solution(tmp_path):
 def test_validate_sod_cli_prints_json_last(tmp_path):
     path = tmp_path / "sod.hdf5"
     _sod_snapshot(path, n=4000, h=0.02)
-    out = subprocess.run([sys.executable, validate_sod.__file__, str(path), "--json"],
+    out = subprocess.run([sys.executable, str(VALIDATE_SOD), str(path), "--json"],
                          capture_output=True, text=True, check=True, timeout=120).stdout
     assert "within one smoothing length: yes" in out
     result = json.loads(out.strip().splitlines()[-1])

@@ -50,7 +50,7 @@ import h5py
 import numpy as np
 import pytest
 
-import consph_tools as ct
+from consph import tools as ct
 import force_reference as fr
 from snapshot_util import CONV, text
 

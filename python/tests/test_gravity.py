@@ -15,10 +15,10 @@ import h5py
 import numpy as np
 import pytest
 
-import consph_tools as ct
-import gravity_accuracy as ga
+from consph import tools as ct
+from consph.validation import gravity_accuracy as ga
 import gravity_reference as gr
-import validate_gravity as vg
+from consph.validation import gravity as vg
 from snapshot_util import number
 
 ROOT = ct.REPO

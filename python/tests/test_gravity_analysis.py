@@ -13,13 +13,13 @@ import sys
 import numpy as np
 import pytest
 
-import consph_tools as ct
+from consph import tools as ct
 from synthetic import write_diagnostics, write_snapshot
-import gravity_accuracy as ga
+from consph.validation import gravity_accuracy as ga
 import gravity_reference as gr
-import validate_gravity as vg
+from consph.validation import gravity as vg
 
-SCRIPTS = ct.REPO / "scripts"
+SCRIPTS = ct.REPO / "scripts" / "validation"
 
 
 # -- synthetic data --------------------------------------------------------------

@@ -12,9 +12,9 @@ import h5py
 import numpy as np
 import pytest
 
-import consph_tools as ct
-import validate_sedov
-import validate_sod
+from consph import tools as ct
+from consph.validation import sedov as validate_sedov
+from consph.validation import sod as validate_sod
 
 ROOT = ct.POU_SCENE.parents[1]
 SOD = ROOT / "problems" / "sod.toml"

@@ -7,7 +7,7 @@ import h5py
 import numpy as np
 import pytest
 
-import consph_tools as ct
+from consph import tools as ct
 from snapshot_util import by_id
 
 SETS = {"initial_conditions.generator": "random", "initial_conditions.seed": 7,

@@ -18,7 +18,7 @@ import h5py
 import numpy as np
 import pytest
 
-import consph_tools as ct
+from consph import tools as ct
 from snapshot_util import by_id, number
 
 FIELDS = ("Coordinates", "Velocities", "Masses", "Density", "SmoothingLength",

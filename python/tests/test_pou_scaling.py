@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import pytest
 
-import pou_scaling
+from consph.studies import pou_scaling
 
 N = 32 ** 3
 NS = [256, 512, 1024, 2048]

@@ -9,7 +9,7 @@ import h5py
 import numpy as np
 import pytest
 
-import consph_yt
+from consph import yt_frontend as consph_yt
 from snapshot_util import by_id, units
 
 

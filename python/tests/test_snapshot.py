@@ -10,7 +10,7 @@ import h5py
 import numpy as np
 import pytest
 
-import consph_tools as ct
+from consph import tools as ct
 from snapshot_util import (CONV, G_CGS, MSUN_G, N_NEIGH, N_SMALL, PC_CM, attr_dtype,
                            box_volume, by_id, number, text, units)
 

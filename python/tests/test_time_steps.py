@@ -11,16 +11,14 @@ energy is lost.
 from __future__ import annotations
 
 import shutil
-import sys
 from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
-import consph_tools as ct  # noqa: E402
-import validate_sedov  # noqa: E402
+from consph import tools as ct
+from consph.validation import sedov as validate_sedov
 
 ROOT = ct.REPO
 SEDOV = ROOT / "problems" / "sedov.toml"
@@ -115,7 +113,7 @@ def test_bins_and_active_counts_in_the_diagnostics(sedov):
 def test_sod_individual_steps_match_the_global_step(tmp_path):
     """Sod's steps are nearly uniform: the bins must change nothing but
     the step, and the result stays within its tolerance."""
-    import validate_sod
+    from consph.validation import sod as validate_sod
     sets = {"initial_conditions.n_particles": 9216, "sph.neighbours.n": 100}
     res = {}
     for name, extra in (("individual", {}), ("global", {"time.stepping": "global"})):

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import consph_tools as ct
-import pou_scaling
+from consph import tools as ct
+from consph.studies import pou_scaling
 
 
 def test_toml_values():
@@ -97,17 +97,17 @@ def test_consph_error_carries_the_process_output():
     """ct.run's error has the exit code and the process's own stderr/stdout
     as attributes (tests check those, not the message with the argv)."""
     with pytest.raises(ct.ConsphError) as info:
-        ct._invoke(["sh", "-c", "echo out; echo 'error: bad' >&2; exit 3"], timeout=30)
+        ct.invoke(["sh", "-c", "echo out; echo 'error: bad' >&2; exit 3"], timeout=30)
     err = info.value
     assert (err.returncode, err.stderr, err.stdout, err.timed_out) == (3, "error: bad\n",
                                                                         "out\n", False)
     with pytest.raises(ct.ConsphError) as info:
-        ct._invoke(["sleep", "30"], timeout=0.5)
+        ct.invoke(["sleep", "30"], timeout=0.5)
     assert info.value.timed_out and info.value.returncode is None
 
 
 #: Calls that start a process: they must pass timeout= (a keyword, or **kwargs).
-PROCESS_CALLS = {"ct.run", "ct.ic", "ct.call", "ct._invoke", "subprocess.run",
+PROCESS_CALLS = {"ct.run", "ct.ic", "ct.call", "ct.invoke", "subprocess.run",
                  "subprocess.call", "subprocess.check_call", "subprocess.check_output",
                  "subprocess.Popen", "proc.communicate", "proc.wait"}
 #: Files audited elsewhere while issue 16 is worked on (other helpers own them).
@@ -119,7 +119,7 @@ NOT_AUDITED = {"test_checkpoint.py"}
 
 def test_every_process_call_in_the_tests_has_a_timeout():
     """Every ct.run / ct.ic / ct.call / subprocess call in python/tests and in
-    consph_tools passes a timeout, so a hang fails instead of stalling CI.
+    consph.tools passes a timeout, so a hang fails instead of stalling CI.
     (Popen is allowed where its communicate() takes the timeout.)"""
     import ast
     from pathlib import Path
@@ -136,7 +136,7 @@ def test_every_process_call_in_the_tests_has_a_timeout():
                 continue
             if any(k.arg in ("timeout", None) for k in node.keywords):
                 continue
-            if name == "subprocess.Popen" and path.name == "consph_tools.py":
+            if name == "subprocess.Popen" and path == Path(ct.__file__):
                 continue  # ct.call: communicate(timeout=...) right below
             missing.append(f"{path.name}:{node.lineno} {name}")
     assert not missing, "process calls without a timeout:\n" + "\n".join(missing)

@@ -15,7 +15,7 @@
 Prints the figures; exits non-zero when a check fails. The test suite runs
 the same checks at reduced sizes (python/tests/test_mpi_ranks.py).
 
-    .venv/bin/python scripts/validate_decomposition.py [--ranks 1 2 3 4]
+    .venv/bin/python scripts/validation/validate_decomposition.py [--ranks 1 2 3 4]
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ import tempfile
 from pathlib import Path
 
 
-import consph_tools as ct
+from consph import tools as ct
 
 FIELDS = ("Density", "SmoothingLength", "NeighbourCount", "PartitionOfUnity")
 PLUMMER = {"initial_conditions.generator": "plummer",

@@ -1,4 +1,3 @@
-#!/usr/bin/env python3
 """Sedov-Taylor point-blast similarity solution in 3D (spherical symmetry).
 
 A point energy E released at t = 0 in a cold uniform gas of density rho0 and
@@ -212,6 +211,3 @@ def main() -> None:
     for lam, a, b, c in zip((0.0, 0.5, 0.9, 1.0), rho, u, p):
         print(f"  r/R = {lam:4.2f}: rho = {a:.6g}, u = {b:.6g}, p = {c:.6g}")
 
-
-if __name__ == "__main__":
-    main()

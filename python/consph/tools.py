@@ -1,6 +1,6 @@
-"""Small reusable pieces for driving consph from Python.
+"""Driving the consph binary from Python.
 
-Used by scripts/pou_scaling.py and by the pytest files in python/tests:
+Used by the entry points under scripts/ and by the pytest files in python/tests:
 
 - :func:`find_binary` -- locate ``target/release/consph`` (or ``$CONSPH_BINARY``)
   and fail with a clear message when it is missing;
@@ -10,15 +10,21 @@ Used by scripts/pou_scaling.py and by the pytest files in python/tests:
   attributes) on a non-zero exit or a timeout;
 - :func:`call` -- ``subprocess.run`` with captured output and a required
   timeout that kills the whole process group (mpirun and its ranks);
-- :func:`read_diagnostics` / :func:`step_row` -- read ``diagnostics.csv``;
 - :func:`fit_slope` -- slope of log(y) against log(x) over a range of x;
-- :func:`synchronised_rows`, :func:`particle_updates`, :func:`energy_error`
-  -- the figures of individual time steps from ``diagnostics.csv``.
+- :func:`conservation`, :func:`differing_fields`, :func:`hdf5_differences`
+  -- comparing runs and snapshots;
+- re-exported for the drivers: the diagnostics readers of :mod:`consph.diag`
+  (:func:`read_diagnostics`, :func:`step_row`, :func:`synchronised_rows`,
+  :func:`particle_updates`, :func:`energy_error` ...) and the run-directory
+  readers of :mod:`consph.snapshot` (:func:`snapshot_paths`,
+  :func:`snapshot_at`, :func:`read_by_id` ...).
+
+``REPO`` is the checkout this package lives in (python/consph/ -> ../..): the
+editable install (``pip install -e python``, done by scripts/setup) keeps it.
 """
 
 from __future__ import annotations
 
-import csv
 import json
 import os
 import shlex
@@ -28,7 +34,11 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parent.parent
+from .diag import (columns, energy_error, particle_updates, read_diagnostics,  # noqa: F401
+                   step_row, synchronised_rows)
+from .snapshot import read_by_id, snapshot_at, snapshot_paths, snapshot_time  # noqa: F401
+
+REPO = Path(__file__).resolve().parents[2]
 DEFAULT_BINARY = REPO / "target" / "release" / "consph"
 POU_SCENE = REPO / "problems" / "partition_of_unity.toml"
 # The timeout of a full-size run started by a validation script or benchmark
@@ -122,7 +132,9 @@ def kill_group(proc: subprocess.Popen) -> None:
         pass
 
 
-def _invoke(argv: list[str], timeout: float) -> float:
+def invoke(argv: list[str], timeout: float) -> float:
+    """Run *argv* (through :func:`call`); return its wall-clock seconds.
+    Raises :class:`ConsphError` on a non-zero exit or after *timeout* seconds."""
     start = time.perf_counter()
     try:
         proc = call(argv, timeout)
@@ -159,48 +171,20 @@ def run(scene, out, overrides=None, threads=None, mpirun=None, binary=None,
     """Run ``consph run`` into directory *out*; return wall-clock seconds.
     *timeout* (seconds, finite) kills the run and its ranks and raises
     :class:`ConsphError` with ``timed_out`` set."""
-    return _invoke(command("run", scene, out, overrides, threads, mpirun, binary),
+    return invoke(command("run", scene, out, overrides, threads, mpirun, binary),
                    timeout)
 
 
 def ic(scene, out_file, overrides=None, binary=None,
        timeout: float = 600) -> float:
     """Run ``consph ic`` writing initial conditions to *out_file*; return seconds."""
-    return _invoke(command("ic", scene, out_file, overrides, binary=binary), timeout)
+    return invoke(command("ic", scene, out_file, overrides, binary=binary), timeout)
 
 
-def read_diagnostics(path) -> list[dict]:
-    """Rows of ``diagnostics.csv`` (a file or its run directory) as dicts of
-    floats keyed by column name (whitespace around names/values stripped)."""
-    path = Path(path)
-    if path.is_dir():
-        path = path / "diagnostics.csv"
-    with open(path, newline="") as fh:
-        reader = csv.reader(fh)
-        header = [name.strip() for name in next(reader)]
-        rows = []
-        for raw in reader:
-            if not raw:
-                continue
-            rows.append({k: float(v) for k, v in zip(header, raw)})
-    return rows
 
 
-def columns(path) -> list[str]:
-    """Column names of ``diagnostics.csv`` (a file or its run directory)."""
-    path = Path(path)
-    if path.is_dir():
-        path = path / "diagnostics.csv"
-    with open(path, newline="") as fh:
-        return [name.strip() for name in next(csv.reader(fh))]
 
 
-def step_row(path, step: int = 0) -> dict:
-    """The row of ``diagnostics.csv`` for *step* (KeyError if absent)."""
-    for row in read_diagnostics(path):
-        if int(row["step"]) == step:
-            return row
-    raise KeyError(f"no row for step {step} in {path}")
 
 
 def fit_slope(x, y, x_min=None, x_max=None) -> float:
@@ -218,30 +202,10 @@ def fit_slope(x, y, x_min=None, x_max=None) -> float:
     return float(slope)
 
 
-def synchronised_rows(rows: list[dict]) -> list[dict]:
-    """The rows of steps where every particle ended its step (block ends
-    of individual time steps, every row of a global step): only there are
-    every particle's velocity, energy and potential of the same time, and
-    only there does diagnostics.csv give e_pot and e_tot (NaN elsewhere).
-    Read from the ``synchronised`` column, or for files written before it
-    from ``n_active == n_particles``."""
-    if rows and "synchronised" in rows[0]:
-        return [r for r in rows if r["synchronised"] == 1]
-    return [r for r in rows if "n_active" not in r or r["n_active"] == r["n_particles"]]
 
 
-def particle_updates(rows: list[dict]) -> float:
-    """Particle updates (density and force evaluations) of the steps after
-    the initial state: the sum of ``n_active``."""
-    return float(sum(r["n_active"] for r in rows[1:]))
 
 
-def energy_error(out) -> float:
-    """Largest |e_tot - e_tot(0)| / |e_tot(0)| over the synchronised rows
-    of the run in *out*."""
-    rows = synchronised_rows(read_diagnostics(out))
-    e0 = rows[0]["e_tot"]
-    return max(abs(r["e_tot"] - e0) for r in rows) / abs(e0)
 
 
 def conservation(out) -> tuple[float, float]:
@@ -308,8 +272,8 @@ def _same_bits(x, y) -> bool:
     return x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes()
 
 
-# -- Helpers for the gravity scripts (gravity_accuracy.py, validate_gravity.py)
-# and their tests.
+# -- Helpers for the gravity studies (consph.validation.gravity_accuracy,
+# consph.validation.gravity) and their tests.
 
 def mpirun_prefix(ranks: int) -> str | None:
     """``"<mpirun> -n RANKS"`` for :func:`run`'s *mpirun* argument, or None
@@ -321,46 +285,3 @@ def mpirun_prefix(ranks: int) -> str | None:
     if not mpirun:
         raise FileNotFoundError("mpirun not found on PATH (scripts/setup installs mpich)")
     return f"{mpirun} -n {ranks}"
-
-
-def snapshot_paths(out) -> list[Path]:
-    """The run's ``snapshot_NNNN.hdf5`` files in index order (no emergency
-    snapshot)."""
-    return sorted(p for p in Path(out).glob("snapshot_*.hdf5") if p.stem[9:].isdigit())
-
-
-def snapshot_time(path) -> float:
-    """``/Header`` attribute ``Time`` of a snapshot."""
-    import h5py
-    with h5py.File(path, "r") as f:
-        return float(np.asarray(f["Header"].attrs["Time"]).reshape(-1)[0])
-
-
-def snapshot_at(out, time: float, rtol: float = 1e-6) -> Path:
-    """The snapshot of run *out* whose Time is *time* (to *rtol*, relative to
-    max(|time|, 1)); ValueError listing the times present when there is none."""
-    paths = snapshot_paths(out)
-    times = [snapshot_time(p) for p in paths]
-    for path, t in zip(paths, times):
-        if abs(t - time) <= rtol * max(abs(time), 1.0):
-            return path
-    raise ValueError(f"no snapshot at t = {time:g} in {out}; times present: "
-                     + ", ".join(f"{t:.6g}" for t in times))
-
-
-def read_by_id(path, fields) -> dict:
-    """``/PartType0`` datasets *fields* of a snapshot with their rows sorted by
-    ``ParticleIDs`` (snapshots store rows in key order, which differs between
-    runs), plus ``ParticleIDs`` itself and the header ``Time``."""
-    import h5py
-    with h5py.File(path, "r") as f:
-        g = f["PartType0"]
-        ids = g["ParticleIDs"][...]
-        order = np.argsort(ids, kind="stable")
-        out = {"ParticleIDs": ids[order],
-               "Time": float(np.asarray(f["Header"].attrs["Time"]).reshape(-1)[0])}
-        for name in fields:
-            if name not in g:
-                raise KeyError(f"{path}: no dataset /PartType0/{name}")
-            out[name] = g[name][...][order]
-    return out

@@ -1,4 +1,3 @@
-#!/usr/bin/env python3
 """Accuracy and cost of the gravity tree against direct summation, on the
 Plummer sphere of problems/plummer.toml (G = M = a = 1, fixed softening).
 
@@ -32,13 +31,11 @@ from __future__ import annotations
 
 import argparse
 import csv
-import sys
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import consph_tools as ct  # noqa: E402
+from .. import tools as ct
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = ROOT / "problems" / "plummer.toml"
@@ -212,6 +209,3 @@ def main(argv=None) -> int:
         return 0 if ok else 1
     return 0
 
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,4 +1,3 @@
-#!/usr/bin/env python3
 """Partition-of-unity experiment: how sigma(M0) falls with neighbour number n.
 
 For each particle distribution (``random``: Poisson, ``halton``: low
@@ -30,8 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import consph_tools as ct  # noqa: E402
+from .. import tools as ct
+from ..plotting import pyplot, save_figure
 
 DISTRIBUTIONS = ("random", "halton")
 #: Every distribution the sweep knows (glass costs a relaxation run first).
@@ -134,10 +133,9 @@ def plot(rows, path: Path, n_particles: int) -> None:
     """Two panels: sigma(M0) against n (log-log, with n^-1/2 and n^-1
     references), and sigma(M0) against the wall time of the run: what the
     accuracy costs."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import matplotlib.ticker
+
+    plt = pyplot()
 
     fig, (ax, cost) = plt.subplots(1, 2, figsize=(11, 4.5))
     refs = {"random": (0.5, ":", "$n^{-1/2}$"), "halton": (1.0, "--", "$n^{-1}$")}
@@ -168,8 +166,7 @@ def plot(rows, path: Path, n_particles: int) -> None:
     cost.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     cost.legend()
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path, dpi=120)
 
 
 def main(argv=None) -> int:
@@ -212,6 +209,3 @@ def main(argv=None) -> int:
         print(f"{'PASS' if ok else 'FAIL'}  {name}: {detail}")
     return 0 if ok_all or not args.check else 1
 
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -10,7 +10,7 @@ energy error at the synchronised steps, wall seconds and the wall seconds
 per stage; then the two ratios, global over individual, of updates and of
 wall time. The last block's bins are printed too.
 
-    .venv/bin/python scripts/bench_time_steps.py [--n-particles 100000]
+    .venv/bin/python scripts/bench/bench_time_steps.py [--n-particles 100000]
         [--end 0.8] [--ranks 1] [--threads 2] [--out DIR] [--json]
 
 Wall time is the script's own clock around each run (the machine's load
@@ -25,8 +25,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import consph_tools as ct  # noqa: E402
+from consph import tools as ct
 
 EVRARD = ct.REPO / "problems" / "evrard.toml"
 STAGES = ("domain", "halo", "tree", "density", "eos", "pou", "force", "gravity", "drift",

@@ -1,4 +1,3 @@
-#!/usr/bin/env python3
 """Exact solution of the 1D Riemann problem for an ideal (gamma-law) gas.
 
 Follows Toro, *Riemann Solvers and Numerical Methods for Fluid Dynamics*,
@@ -213,6 +212,3 @@ def main() -> None:
     for name, x in wave_positions(args.time, 0.0, left, right, args.gamma).items():
         print(f"  {name:<17} x - x0 = {x:+.6f} at t = {args.time:g}")
 
-
-if __name__ == "__main__":
-    main()

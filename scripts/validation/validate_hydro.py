@@ -20,7 +20,7 @@ against two on a short Sod.
 Prints the figures; exits non-zero when a check fails. The test suite runs
 the same checks at reduced sizes (python/tests/test_hydro.py).
 
-    .venv/bin/python scripts/validate_hydro.py [--out DIR] [--skip-ranks]
+    .venv/bin/python scripts/validation/validate_hydro.py [--out DIR] [--skip-ranks]
 """
 
 from __future__ import annotations
@@ -32,9 +32,9 @@ from pathlib import Path
 
 import numpy as np
 
-import consph_tools as ct
-import validate_sedov
-import validate_sod
+from consph import tools as ct
+from consph.validation import sedov as validate_sedov
+from consph.validation import sod as validate_sod
 
 ROOT = Path(__file__).resolve().parents[1]
 

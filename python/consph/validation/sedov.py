@@ -1,4 +1,3 @@
-#!/usr/bin/env python3
 """Compare a 3D Sedov-Taylor blast snapshot with the similarity solution.
 
 The blast sits at the centre of the periodic box (0.5, 0.5, 0.5 for the unit
@@ -31,14 +30,12 @@ box) in a uniform medium; E, rho0 and gamma come from the snapshot's
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import sedov_exact as sx  # noqa: E402
-from validate_sod import binned_median, cli, crossing, read_snapshot  # noqa: E402
+from ..exact import sedov as sx
+from ..plotting import pyplot, save_figure
+from .sod import binned_median, cli, crossing, read_snapshot
 
 DEFAULTS = {"eos.gamma": 5.0 / 3.0,
             "initial_conditions.blast_energy": 1.0,
@@ -144,9 +141,7 @@ def shock_speed(early: dict, late: dict) -> dict:
 
 def plot(snap: dict, result: dict, out) -> None:
     """Density, radial velocity and pressure against r: particles and exact profile."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     t, gamma, energy, rho0 = (result[k] for k in ("time", "gamma", "E", "rho0"))
     rs = np.linspace(0.0, snap["r_max"], 2001)
@@ -167,8 +162,7 @@ def plot(snap: dict, result: dict, out) -> None:
                       f"(exact {result['R_exact']:.4g})")
     axes[-1].set_xlabel("r")
     fig.tight_layout()
-    fig.savefig(out, dpi=150)
-    plt.close(fig)
+    save_figure(fig, out, dpi=150)
 
 
 def report(result: dict) -> str:
@@ -193,6 +187,3 @@ def main() -> int:
     return cli(__doc__, load, analyse_snapshot, report, plot,
                lambda r: {k: v for k, v in r.items() if k != "profile"})
 
-
-if __name__ == "__main__":
-    sys.exit(main())

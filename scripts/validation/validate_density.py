@@ -9,7 +9,7 @@ Wendland kernels over-estimate the density by their self-contribution bias
 n >= 100 and < 1e-3 at n >= 200 for Wendland C4. The test suite checks the
 same bounds at 32^3 (tests/density.rs).
 
-    .venv/bin/python scripts/validate_density.py [--n-particles 262144]
+    .venv/bin/python scripts/validation/validate_density.py [--n-particles 262144]
 """
 
 from __future__ import annotations
@@ -22,8 +22,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import consph_tools as ct  # noqa: E402
+from consph import tools as ct
 
 BOUNDS = [(100, 5e-3), (200, 1e-3)]
 

@@ -1,4 +1,3 @@
-#!/usr/bin/env python3
 """Compare a 3D Sod shock-tube snapshot with the exact Riemann solution.
 
 The tube is the periodic box [0,2) x [0,0.5) x [0,0.5) with rho = 1, P = 1 on
@@ -42,14 +41,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
-from pathlib import Path
 
 import h5py
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import riemann_exact as rx  # noqa: E402
+from ..exact import riemann as rx
+from ..plotting import pyplot, save_figure
+from ..snapshot import attr_float, parameter
 
 LEFT = (1.0, 0.0, 1.0)  # rho, u, p on 0 <= x < Lx/2
 RIGHT = (0.125, 0.0, 0.1)  # rho, u, p on Lx/2 <= x < Lx
@@ -67,26 +65,6 @@ HEAD_FRACTION = 0.01  # rarefaction head: density below rho_L by 1% of (rho_L - 
 TAIL_FRACTION = 0.2
 MIN_PER_BIN = 10
 FEATURES = ("rarefaction_head", "contact", "shock")
-
-
-def attr_float(value) -> float:
-    """An HDF5 attribute as a float: numbers, 1-element arrays, or TOML text
-    (str or bytes, e.g. "1.6666666666666667")."""
-    if isinstance(value, np.ndarray):
-        value = value.reshape(-1)[0]
-    if isinstance(value, (bytes, np.bytes_)):
-        value = value.decode()
-    if isinstance(value, str):
-        value = value.strip().strip('"\'')
-    return float(value)
-
-
-def parameter(f: h5py.File, key: str, default: float) -> float:
-    """`/Parameters` attribute *key* as a float, else *default*."""
-    group = f.get("Parameters")
-    if group is None or key not in group.attrs:
-        return default
-    return attr_float(group.attrs[key])
 
 
 def read_snapshot(path, defaults: dict) -> dict:
@@ -297,9 +275,7 @@ def wave_speeds(early: dict, late: dict) -> dict:
 
 def plot(snap: dict, result: dict, out) -> None:
     """Density, velocity and pressure against x: particles and exact solution."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     x = _tube_x(snap)
     lo_x, hi_x = result["x_range"]
@@ -319,8 +295,7 @@ def plot(snap: dict, result: dict, out) -> None:
     axes[0].set_title(f"Sod tube, t = {t:.4g}, gamma = {gamma:.4g}, L1 = {result['L1']:.4g}")
     axes[-1].set_xlabel("x")
     fig.tight_layout()
-    fig.savefig(out, dpi=150)
-    plt.close(fig)
+    save_figure(fig, out, dpi=150)
 
 
 def report(result: dict) -> str:
@@ -379,6 +354,3 @@ def cli(doc, load, analyse_snapshot, report, plot, for_json=lambda r: r) -> int:
 def main() -> int:
     return cli(__doc__, load, analyse_snapshot, report, plot)
 
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,4 +1,3 @@
-#!/usr/bin/env python3
 """Full-size validation of self-gravity: an N-body Plummer sphere, a gas
 polytrope in equilibrium, and the Evrard collapse (G = M = 1 code units).
 
@@ -43,13 +42,12 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import consph_tools as ct  # noqa: E402
+from .. import tools as ct
+from ..plotting import pyplot, save_figure
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = {name: ROOT / "problems" / f"{name}.toml" for name in ("plummer", "polytrope", "evrard")}
@@ -147,13 +145,6 @@ def print_checks(items) -> bool:
     return ok
 
 
-def _pyplot():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
 # -- Plummer -------------------------------------------------------------------
 
 def lagrangian_radii(pos, mass, fractions=FRACTIONS) -> np.ndarray:
@@ -216,7 +207,7 @@ def report_plummer(r: dict) -> str:
 
 
 def plot_plummer(r: dict, path) -> None:
-    plt = _pyplot()
+    plt = pyplot()
     fig, (ax0, ax1, ax2) = plt.subplots(3, 1, figsize=(7, 9), sharex=True)
     t = r["times"] / r["t_dyn"]
     for k, f in enumerate(r["fractions"]):
@@ -235,8 +226,7 @@ def plot_plummer(r: dict, path) -> None:
     ax2.set_ylabel("|E - E0| / |E0|")
     ax2.set_xlabel("t / t_dyn")
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    save_figure(fig, path, dpi=130)
 
 
 # -- polytrope -----------------------------------------------------------------
@@ -334,7 +324,7 @@ def report_polytrope(r: dict) -> str:
 
 
 def plot_polytrope(r: dict, path) -> None:
-    plt = _pyplot()
+    plt = pyplot()
     fig, (ax0, ax1) = plt.subplots(2, 1, figsize=(7, 8))
     t_sc = r["t_sound_crossing"]
     ax0.plot(r["times"] / t_sc, r["rho_c"] / r["rho_c"][0], "o-", ms=3)
@@ -357,8 +347,7 @@ def plot_polytrope(r: dict, path) -> None:
     ax1.legend(markerscale=4)
     ax1.set_title(f"t = {snap['time']:.4g}")
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    save_figure(fig, path, dpi=130)
 
 
 # -- Evrard --------------------------------------------------------------------
@@ -458,7 +447,7 @@ def read_reference(path) -> dict:
 
 
 def plot_evrard(r: dict, energy_png, profile_png, reference=None) -> None:
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 5))
     for key, label in (("e_kin", "kinetic"), ("e_int", "thermal"), ("e_pot", "potential"),
                        ("e_tot", "total")):
@@ -469,8 +458,7 @@ def plot_evrard(r: dict, energy_png, profile_png, reference=None) -> None:
     ax.set_title(f"Evrard collapse: largest |E - E0|/|E0| = {r['energy']['max']:.2e}")
     ax.legend()
     fig.tight_layout()
-    fig.savefig(energy_png, dpi=130)
-    plt.close(fig)
+    save_figure(fig, energy_png, dpi=130)
 
     p = r["profile"]
     parts = p["particles"]
@@ -494,8 +482,7 @@ def plot_evrard(r: dict, energy_png, profile_png, reference=None) -> None:
     axes[0].legend()
     axes[1].set_title(f"Evrard collapse, t = {p['time']:.3g}")
     fig.tight_layout()
-    fig.savefig(profile_png, dpi=130)
-    plt.close(fig)
+    save_figure(fig, profile_png, dpi=130)
 
 
 # -- command line --------------------------------------------------------------
@@ -574,6 +561,3 @@ def main(argv=None) -> int:
         return 0 if ok else 1
     return 0
 
-
-if __name__ == "__main__":
-    sys.exit(main())

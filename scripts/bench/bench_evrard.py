@@ -9,7 +9,7 @@ pou, force) and of the rest (domain, halo, tree, kicks, io), and the
 gravity interactions and SPH pair interactions per particle per step.
 Speeds are ratios measured in one run; nothing is asserted.
 
-    .venv/bin/python scripts/bench_evrard.py [--n-particles 100000]
+    .venv/bin/python scripts/bench/bench_evrard.py [--n-particles 100000]
         [--neighbours 64 400] [--steps 4] [--ranks 1|2] [--out DIR]
 """
 
@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-import consph_tools as ct
+from consph import tools as ct
 
 SCENE = ct.REPO / "problems" / "evrard.toml"
 HYDRO = ("density", "eos", "pou", "force")

@@ -1,0 +1,102 @@
+"""Reading a run's ``diagnostics.csv`` (one row per step; docs/design.md).
+
+- :func:`read_diagnostics` / :func:`columns` / :func:`step_row` -- the rows
+  as dicts of floats keyed by column name;
+- :func:`diagnostics` -> :class:`Diagnostics`: the columns as numpy arrays
+  (``d["time"]``), in code units like the file;
+- :func:`synchronised_rows`, :func:`particle_updates`, :func:`energy_error`
+  -- the figures of individual time steps.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+
+def _csv_path(path) -> Path:
+    path = Path(path)
+    return path / "diagnostics.csv" if path.is_dir() else path
+
+
+def read_diagnostics(path) -> list[dict]:
+    """Rows of ``diagnostics.csv`` (a file or its run directory) as dicts of
+    floats keyed by column name (whitespace around names/values stripped)."""
+    with open(_csv_path(path), newline="") as fh:
+        reader = csv.reader(fh)
+        header = [name.strip() for name in next(reader)]
+        rows = []
+        for raw in reader:
+            if not raw:
+                continue
+            rows.append({k: float(v) for k, v in zip(header, raw)})
+    return rows
+
+
+def columns(path) -> list[str]:
+    """Column names of ``diagnostics.csv`` (a file or its run directory)."""
+    with open(_csv_path(path), newline="") as fh:
+        return [name.strip() for name in next(csv.reader(fh))]
+
+
+def step_row(path, step: int = 0) -> dict:
+    """The row of ``diagnostics.csv`` for *step* (KeyError if absent)."""
+    for row in read_diagnostics(path):
+        if int(row["step"]) == step:
+            return row
+    raise KeyError(f"no row for step {step} in {path}")
+
+
+class Diagnostics:
+    """The columns of a ``diagnostics.csv``: ``d[name]`` is a numpy array,
+    ``d.columns`` the names, ``d.rows`` the rows as dicts, ``len(d)`` the rows."""
+
+    def __init__(self, path):
+        self.path = _csv_path(path)
+        self.columns = columns(self.path)
+        self.rows = read_diagnostics(self.path)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self.columns:
+            raise KeyError(f"{self.path}: no column {name!r}")
+        return np.array([r[name] for r in self.rows], dtype=float)
+
+    def __len__(self) -> int:
+        return len(self.rows)
+
+    def synchronised(self) -> list[dict]:
+        """The rows where every particle ended its step (:func:`synchronised_rows`)."""
+        return synchronised_rows(self.rows)
+
+
+def diagnostics(path) -> Diagnostics:
+    """Read ``diagnostics.csv`` of run directory (or file) *path*."""
+    return Diagnostics(path)
+
+
+def synchronised_rows(rows: list[dict]) -> list[dict]:
+    """The rows of steps where every particle ended its step (block ends
+    of individual time steps, every row of a global step): only there are
+    every particle's velocity, energy and potential of the same time, and
+    only there does diagnostics.csv give e_pot and e_tot (NaN elsewhere).
+    Read from the ``synchronised`` column, or for files written before it
+    from ``n_active == n_particles``."""
+    if rows and "synchronised" in rows[0]:
+        return [r for r in rows if r["synchronised"] == 1]
+    return [r for r in rows if "n_active" not in r or r["n_active"] == r["n_particles"]]
+
+
+def particle_updates(rows: list[dict]) -> float:
+    """Particle updates (density and force evaluations) of the steps after
+    the initial state: the sum of ``n_active``."""
+    return float(sum(r["n_active"] for r in rows[1:]))
+
+
+def energy_error(out) -> float:
+    """Largest |e_tot - e_tot(0)| / |e_tot(0)| over the synchronised rows
+    of the run in *out*."""
+    rows = synchronised_rows(read_diagnostics(out))
+    e0 = rows[0]["e_tot"]
+    return max(abs(r["e_tot"] - e0) for r in rows) / abs(e0)
