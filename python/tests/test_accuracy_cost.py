@@ -1,4 +1,4 @@
-"""The accuracy-cost study (scripts/accuracy_cost.py) in --quick mode.
+"""The accuracy-cost study (scripts/studies/accuracy_cost.py) in --quick mode.
 
 One module-scoped run of ``accuracy_cost.study`` with the QUICK settings
 (wendland_c4; none, shepard, consistent_shepard, cspm, fpm, iad0, msph;

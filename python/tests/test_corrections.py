@@ -3,7 +3,7 @@ interpolation on a glass (`consph interpolate`), the partition of unity of
 consistent Shepard, the uncorrected error against n, the fallback counter
 at a free surface, and Sod and Sedov run with corrected gradients.
 The random and low-discrepancy sets are tested in the Rust unit tests
-(`src/hydro/correction/tests.rs`); scripts/accuracy_cost.py runs the full
+(`src/hydro/correction/tests.rs`); scripts/studies/accuracy_cost.py runs the full
 study."""
 
 from __future__ import annotations

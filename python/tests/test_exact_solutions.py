@@ -1,13 +1,13 @@
 """Tests of the analytic reference solutions (no binary needed).
 
-- scripts/riemann_exact.py: star states against Toro (2009) table 4.3, the
+- scripts/validation/riemann_exact.py: star states against Toro (2009) table 4.3, the
   wave speeds of Toro's test 1, the
   gamma = 5/3 Sod tube, far-field states, the rarefaction fan, and the
   Rankine-Hugoniot conditions across the shock;
-- scripts/sedov_exact.py: xi(gamma), the strong-shock jump at r = R, energy
+- scripts/validation/sedov_exact.py: xi(gamma), the strong-shock jump at r = R, energy
   conservation of the profile, and the closed-form solution of Landau &
   Lifshitz (section 106);
-- scripts/validate_sod.py and validate_sedov.py on synthetic snapshots whose
+- scripts/validation/validate_sod.py and validate_sedov.py on synthetic snapshots whose
   particles sit exactly on the exact solutions.
 """
 

@@ -3,7 +3,7 @@ the tree against direct summation on a 20k Plummer sphere at time.end = 0,
 one rank against two, a Plummer sphere over one dynamical time, the Evrard
 collapse past its thermal-energy peak, the refusal of periodic boxes, and
 hard cases (a near-coincident pair, a particle far outside the cloud).
-scripts/gravity_accuracy.py and scripts/validate_gravity.py run the
+scripts/validation/gravity_accuracy.py and scripts/validation/validate_gravity.py run the
 full-size versions (100k particles, to 5 dynamical times, Evrard to t = 3).
 The scene snippets of the hard cases are written to tmp_path here."""
 
@@ -227,7 +227,7 @@ def test_relaxed_polytrope_keeps_its_central_density(tmp_path):
     """The n = 1 polytrope at 4000 particles, relaxed (100 damped steps),
     then one sound-crossing time as an ideal gas with gravity: the central
     density stays within 3 % (the issue's bound over five t_sc at full
-    size; scripts/validate_gravity.py polytrope runs that), the relaxed
+    size; scripts/validation/validate_gravity.py polytrope runs that), the relaxed
     star starts near rest, and energy is conserved."""
     out = tmp_path / "polytrope"
     t_sc = 1.875927515344704

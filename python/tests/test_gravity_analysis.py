@@ -1,4 +1,4 @@
-"""The gravity analyses (scripts/gravity_accuracy.py, scripts/validate_gravity.py)
+"""The gravity analyses (scripts/validation/gravity_accuracy.py, scripts/validation/validate_gravity.py)
 and the numpy softening reference, on synthetic data with known answers:
 no consph binary needed. Synthetic snapshots follow the contract (rows in a
 shuffled order, matched by ParticleIDs; /Header Time; diagnostics.csv
@@ -98,7 +98,7 @@ def test_reference_direct_sum_is_newtonian_and_conserves_momentum():
     assert total <= 1e-13 * np.sum(mass * np.linalg.norm(acc, axis=1))
 
 
-# -- consph_tools helpers ---------------------------------------------------------------
+# -- consph.tools helpers ---------------------------------------------------------------
 
 def test_snapshot_lookup_and_rows_by_id(tmp_path):
     pos = np.random.default_rng(0).random((50, 3))

@@ -1,7 +1,7 @@
 """Hydrodynamics at reduced sizes: the Sod tube and the Sedov blast against
 their exact solutions, conservation, one rank against two, and the hard
 cases (a cold blast, pairing, non-finite values, a barotropic gas).
-scripts/validate_hydro.py runs the full-size checks (about 100k particles)."""
+scripts/validation/validate_hydro.py runs the full-size checks (about 100k particles)."""
 
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ def sod_small(tmp_path_factory):
     return out
 
 
-#: Measured at 31 104 particles (t = 0.2; validate_sod.py): wave offsets
+#: Measured at 31 104 particles (t = 0.2; scripts/validation/validate_sod.py): wave offsets
 #: of -0.038 H (shock), +0.076 H (contact), -0.61 H (rarefaction head, its
 #: 1 % level sits in the smoothed foot) and +0.41 H (the tail's level).
 SOD_OFFSET_IN_H = {"shock": 0.12, "contact": 0.25, "rarefaction_head": 1.0}
@@ -49,7 +49,7 @@ SOD_SPEED_REL = {"rarefaction_head": 0.02, "contact": 0.075, "shock": 0.2}
 def test_sod_matches_the_exact_solution(sod_small):
     r = validate_sod.analyse(sod_small / "snapshot_0002.hdf5")
     assert r["time"] == pytest.approx(0.2, rel=1e-12)
-    # 100k particles give 0.0103 (scripts/validate_hydro.py); 31k 0.0148.
+    # 100k particles give 0.0103 (scripts/validation/validate_hydro.py); 31k 0.0148.
     assert r["L1"] <= 0.025, r["L1"]
     for name, f in r["features"].items():
         assert abs(f["offset_in_h"]) <= SOD_OFFSET_IN_H[name], (name, f)
@@ -107,7 +107,7 @@ def test_sedov_shock_radius_and_compression(tmp_path):
     r = validate_sedov.analyse(out / "snapshot_0002.hdf5")
     assert (early["time"], r["time"]) == pytest.approx((0.025, 0.05), rel=1e-12)
     # The half-maximum radius: +5.4 % measured at 32^3 (+7.3 % at t = 0.025;
-    # 48^3 gives +4.3 %, scripts/validate_sedov.py); it sits outside the
+    # 48^3 gives +4.3 %, scripts/validation/validate_sedov.py); it sits outside the
     # shock by the smoothing, so it bounds the energy only loosely.
     assert abs(r["R_rel_error"]) <= 0.08, r
     # The shock's speed between the two snapshots, which the smoothing

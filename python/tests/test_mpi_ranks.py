@@ -7,7 +7,7 @@ hydrodynamics, direct-summation gravity and individual time steps together
 keeps the work balanced; particles that cross rank boundaries and the
 periodic edge keep their IDs, masses and fields; a failure on one rank
 stops every rank with one message and leaves no output behind.
-scripts/validate_decomposition.py runs the full-size checks (N = 64^3 and a
+scripts/validation/validate_decomposition.py runs the full-size checks (N = 64^3 and a
 100k Plummer sphere)."""
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 sigma(M0) must fall as n^-1/2 for random (Poisson) particles and about as
 n^-1 for a halton (low-discrepancy) set, and mean M0 stay near 1
-(ranges in scripts/pou_scaling.py). Eight runs of the binary.
+(ranges in scripts/studies/pou_scaling.py). Eight runs of the binary.
 """
 
 from __future__ import annotations

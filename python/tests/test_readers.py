@@ -1,4 +1,4 @@
-"""yt and pynbody read consph snapshots (through scripts/consph_yt.py) and
+"""yt and pynbody read consph snapshots (through python/consph/yt_frontend.py) and
 see the same positions, masses and densities as h5py, in code and cgs units."""
 
 from __future__ import annotations

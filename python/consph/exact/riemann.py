@@ -11,10 +11,10 @@ Follows Toro, *Riemann Solvers and Numerical Methods for Fluid Dynamics*,
   (eq. 4.9);
 - the self-similar solution W(x/t) is sampled as in section 4.5 (eqs. 4.50-4.64).
 
-Used by validate_sod.py and python/tests/test_exact_solutions.py. Running the
-module prints the star state and wave positions of the Sod tube::
+Used by consph.validation.sod and python/tests/test_exact_solutions.py. Its command
+line prints the star state and wave positions of the Sod tube::
 
-    scripts/riemann_exact.py [--gamma 1.6666666666666667] [--time 0.2]
+    scripts/validation/riemann_exact.py [--gamma 1.6666666666666667] [--time 0.2]
 """
 
 from __future__ import annotations

@@ -42,7 +42,7 @@ profiles agree with the closed form of Landau & Lifshitz to ~1e-9 at gamma = 5/3
 xi is converged to ~1e-8 for gamma <= 4, degrading towards gamma = 7 (1e-5 at 6),
 where the solution steepens at the shock. gamma >= 7 is rejected.
 
-    scripts/sedov_exact.py [--gamma 1.6666666666666667] [--energy 1] [--time 0.05]
+    scripts/validation/sedov_exact.py [--gamma 1.6666666666666667] [--energy 1] [--time 0.05]
 """
 
 from __future__ import annotations

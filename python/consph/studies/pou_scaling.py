@@ -16,8 +16,8 @@ step-0 row of ``diagnostics.csv``, and:
 
 Example (about 2 minutes at the default N = 64^3 on 2 cores)::
 
-    .venv/bin/python scripts/pou_scaling.py --check
-    .venv/bin/python scripts/pou_scaling.py --n-particles 32768 --mpirun "mpirun -n 2" --threads 1
+    .venv/bin/python scripts/studies/pou_scaling.py --check
+    .venv/bin/python scripts/studies/pou_scaling.py --n-particles 32768 --mpirun "mpirun -n 2" --threads 1
 """
 
 from __future__ import annotations

@@ -33,7 +33,7 @@ runs under `mpirun -n 2`. --check exits non-zero when a bound fails. The
 analyses are importable (analyse_plummer(dir) etc. return dicts); the test
 suite runs reduced versions (python/tests/test_gravity.py).
 
-    .venv/bin/python scripts/validate_gravity.py plummer|polytrope|evrard|all
+    .venv/bin/python scripts/validation/validate_gravity.py plummer|polytrope|evrard|all
         [--out DIR | --from DIR] [--n-particles N] [--ranks 1|2] [--threads T]
         [--check] [--reference FILE]
 """

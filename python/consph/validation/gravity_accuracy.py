@@ -21,7 +21,7 @@ non-zero otherwise.
 Runs go to OUT/direct, OUT/geometric_0.7, OUT/relative_0.0025, ...;
 `--from DIR` analyses such a folder again without running anything.
 
-    .venv/bin/python scripts/gravity_accuracy.py [--n-particles 100000]
+    .venv/bin/python scripts/validation/gravity_accuracy.py [--n-particles 100000]
         [--ranks 1|2] [--threads T] [--out DIR | --from DIR] [--csv FILE] [--check]
 
 The reduced version of these checks runs in python/tests/test_gravity.py.

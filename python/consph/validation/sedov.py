@@ -3,7 +3,7 @@
 The blast sits at the centre of the periodic box (0.5, 0.5, 0.5 for the unit
 box) in a uniform medium; E, rho0 and gamma come from the snapshot's
 `/Parameters` (`initial_conditions.blast_energy`, `initial_conditions.density`,
-`eos.gamma`; defaults 1, 1 and 5/3). The exact solution is sedov_exact.py
+`eos.gamma`; defaults 1, 1 and 5/3). The exact solution is consph.exact.sedov
 (Sedov 1959; Kamm & Timmes 2007). Printed (and returned by `analyse`):
 
 - the radially binned density profile (median density per spherical shell
@@ -25,7 +25,7 @@ box) in a uniform medium; E, rho0 and gamma come from the snapshot's
 `deposited_energy` checks the blast energy of the first snapshot, and
 `shock_speed` the shock's speed between two snapshots.
 
-    scripts/validate_sedov.py SNAPSHOT [--plot OUT.png] [--json]
+    scripts/validation/validate_sedov.py SNAPSHOT [--plot OUT.png] [--json]
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ Lx/2 for the box edge Lx of `/Header` `BoxSize`. Periodicity puts a mirrored
 tube at x = 0 = Lx, so only Lx/4 <= x <= 3 Lx/4 (0.5 <= x <= 1.5: the tube
 around x0 = 1) is analysed; a warning is printed once the waves of the
 mirrored tube can have reached that region. The exact solution comes from
-riemann_exact.py (Toro 2009, ch. 4). Printed (and returned by `analyse`):
+consph.exact.riemann (Toro 2009, ch. 4). Printed (and returned by `analyse`):
 
 - L1 = mean |rho - rho_exact(x)| over the analysed particles;
 - measured and exact positions of the shock, the contact and the rarefaction
@@ -33,7 +33,7 @@ riemann_exact.py (Toro 2009, ch. 4). Printed (and returned by `analyse`):
 - median x-velocity and pressure in the middle half of the exact post-shock
   plateau (between contact and shock) against the exact u* and P*.
 
-    scripts/validate_sod.py SNAPSHOT [--plot OUT.png] [--json]
+    scripts/validation/validate_sod.py SNAPSHOT [--plot OUT.png] [--json]
 """
 
 from __future__ import annotations
