@@ -3,7 +3,9 @@
 - :func:`read_diagnostics` / :func:`columns` / :func:`step_row` -- the rows
   as dicts of floats keyed by column name;
 - :func:`diagnostics` -> :class:`Diagnostics`: the columns as numpy arrays
-  (``d["time"]``), in code units like the file;
+  (``d["time"]``), in code units like the file, and with units
+  (``d.quantity("e_tot")``, a ``unyt_array`` in cgs) from the ``/Units`` of
+  the run's first snapshot for the columns of :data:`DIMENSIONS`;
 - :func:`synchronised_rows`, :func:`particle_updates`, :func:`energy_error`
   -- the figures of individual time steps.
 """
@@ -14,6 +16,18 @@ import csv
 from pathlib import Path
 
 import numpy as np
+
+#: The dimensions (exponents of length, mass, time) of the diagnostics
+#: columns that carry code units (docs/design.md §5); the others are counts,
+#: ratios (m0_*, m1_*, grad_m0_*, min_separation in units of the spacing) or
+#: wall times in seconds (wall_*).
+DIMENSIONS = {
+    "time": (0, 0, 1), "dt": (0, 0, 1),
+    **{k: (2, 1, -2) for k in ("e_kin", "e_int", "e_pot", "e_tot", "e_visc")},
+    **{k: (1, 1, -1) for k in ("px", "py", "pz")},
+    **{k: (2, 1, -1) for k in ("lx", "ly", "lz")},
+    "rho_max": (-3, 1, 0),
+}
 
 
 def _csv_path(path) -> Path:
@@ -57,6 +71,36 @@ class Diagnostics:
         self.path = _csv_path(path)
         self.columns = columns(self.path)
         self.rows = read_diagnostics(self.path)
+        self._units = None
+
+    @property
+    def units(self) -> dict:
+        """The ``/Units`` attributes of the run's first snapshot (beside the
+        CSV); empty when there is none."""
+        if self._units is None:
+            from .snapshot import Snapshot, snapshot_paths
+            paths = snapshot_paths(self.path.parent)
+            self._units = Snapshot(paths[0]).units if paths else {}
+        return self._units
+
+    def quantity(self, name: str):
+        """Column *name* as a ``unyt_array`` in cgs: the code values times
+        UnitLength^a UnitMass^b UnitTime^c (:data:`DIMENSIONS`); wall_*
+        columns in s. KeyError for a column without units."""
+        from unyt import unyt_array
+        if name.startswith("wall_"):
+            return unyt_array(self[name], "s")
+        if name not in DIMENSIONS:
+            raise KeyError(f"column {name!r} has no units (a count or a ratio)")
+        if not self.units:
+            raise KeyError(f"{self.path.parent}: no snapshot with /Units beside the CSV")
+        factor, parts = 1.0, []
+        for e, key, symbol in zip(DIMENSIONS[name], ("UnitLength_in_cm", "UnitMass_in_g",
+                                                     "UnitTime_in_s"), ("cm", "g", "s")):
+            if e:
+                factor *= self.units[key] ** e
+                parts.append(f"{symbol}**{e}")
+        return unyt_array(self[name] * factor, "*".join(parts))
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name not in self.columns:

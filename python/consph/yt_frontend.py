@@ -41,14 +41,9 @@ import warnings
 import h5py
 import numpy as np
 
+from .snapshot import attr_float, attr_text
+
 UNIT_KEYS = ("UnitLength_in_cm", "UnitMass_in_g", "UnitVelocity_in_cm_per_s")
-
-
-def _text(value) -> str:
-    """HDF5 string attribute (bytes, str or 1-element array) as str."""
-    if isinstance(value, np.ndarray):
-        value = value.reshape(-1)[0]
-    return value.decode() if isinstance(value, bytes) else str(value)
 
 
 def read_meta(path) -> dict:
@@ -61,7 +56,7 @@ def read_meta(path) -> dict:
 def is_open(meta: dict) -> bool:
     """True for an open (non-periodic) box."""
     boundary = meta["Parameters"].get("initial_conditions.boundary")
-    if boundary is not None and _text(boundary).strip().lower() == "open":
+    if boundary is not None and attr_text(boundary).lower() == "open":
         return True
     periodic = meta["Header"].get("Periodic")
     return periodic is not None and not np.all(np.asarray(periodic))
@@ -92,7 +87,7 @@ def unit_base(meta: dict) -> dict:
     missing = [k for k in UNIT_KEYS if k not in units]
     if missing:
         raise KeyError(f"/Units lacks {missing}")
-    return {k: float(np.asarray(units[k]).reshape(-1)[0]) for k in UNIT_KEYS}
+    return {k: attr_float(units[k]) for k in UNIT_KEYS}
 
 
 def load(path, **kwargs):

@@ -5,6 +5,8 @@ from __future__ import annotations
 import h5py
 import numpy as np
 
+from consph.snapshot import attr_value
+
 CONV = "Conversion factor to CGS (not including cosmological corrections)"
 G_CGS = 6.6743e-8  # CODATA 2018
 N_SMALL = 4096  # particles in the small test snapshots
@@ -21,15 +23,9 @@ CASES = {
 KERNEL_CASES = {k: {"sph.kernel": k} for k in ("wendland_c2", "wendland_c6")}
 
 
-def value(attr):
-    """An HDF5 attribute as a plain Python value (bytes -> str, 1-elem -> scalar)."""
-    if isinstance(attr, np.ndarray) and attr.size == 1:
-        attr = attr.reshape(-1)[0]
-    if isinstance(attr, (bytes, np.bytes_)):
-        return attr.decode()
-    if isinstance(attr, np.generic):
-        return attr.item()
-    return attr
+#: An HDF5 attribute as a plain Python value (bytes -> str, 1-elem -> scalar):
+#: the package's attribute reader.
+value = attr_value
 
 
 def number(attr) -> float:

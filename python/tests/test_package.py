@@ -37,15 +37,19 @@ def test_load_gives_arrays_with_units_in_a_fresh_interpreter(make_case):
     """``python -c "import consph; s = consph.load(...)"`` on a snapshot of the
     binary (the cgs case: length 1 pc, mass 1 Msun): Density in g/cm^3 equals
     the code value x UnitMass/UnitLength^3 and the dataset's own conversion
-    factor; Coordinates in cm, Velocities in cm/s, the time in s."""
+    factor; Coordinates in cm, Velocities in cm/s, the time in s; and
+    ``consph.diagnostics`` gives rho_max of step 0 in g/cm^3, the snapshot's peak."""
     case = make_case("cgs")
-    code = ("import json, consph; s = consph.load(%r); rho = s['Density']; "
+    code = ("import json, consph; s = consph.load(%r); d = consph.diagnostics(%r); "
+            "rho = s['Density']; "
             "x = s['Coordinates']; v = s['Velocities']; "
             "print(json.dumps({'rho_units': str(rho.units), 'rho': float(rho[0]), "
             "'rho_code': float(s.code('Density')[0]), 'x_units': str(x.units), "
             "'v_units': str(v.units), 'rho_g_cm3': float(rho.to('g/cm**3')[0]), "
             "'msun_per_pc3': float(rho.to('Msun/pc**3')[0]), 't_units': str(s.time.units), "
-            "'kernel': s.kernel, 'rows': len(consph.diagnostics(%r))}))"
+            "'kernel': s.kernel, 'rho_max_snapshot': float(rho.max()), "
+            "'rho_max_diag': float(d.quantity('rho_max')[0]), "
+            "'rho_max_units': str(d.quantity('rho_max').units), 'rows': len(d)}))"
             % (str(case.snapshot), str(case.out)))
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=120)
@@ -68,6 +72,9 @@ def test_load_gives_arrays_with_units_in_a_fresh_interpreter(make_case):
     assert got["msun_per_pc3"] == pytest.approx(rho_code, rel=1e-3)
     assert got["kernel"] == "wendland_c4"
     assert got["rows"] >= 1
+    # diagnostics.csv with units: rho_max of step 0 is the snapshot's peak density.
+    assert got["rho_max_units"] == "g/cm**3"
+    assert got["rho_max_diag"] == pytest.approx(got["rho_max_snapshot"], rel=1e-12)
 
 
 @pytest.mark.parametrize("name", list(PAPER_SIGMA))
@@ -134,3 +141,31 @@ def test_collapse_maps_of_a_wendland_c6_run_use_c6(tmp_path):
                           Density=[1.0], SmoothingLength=[H])
     sigma, _ = ac.column_density_map(ac.load_snapshot(path), "z", pixels, extent)
     assert np.array_equal(sigma, maps["wendland_c4"])
+
+
+def test_scripts_are_entry_points_that_import_the_package():
+    """No file under scripts/ imports another script (every shared piece is
+    in the consph package), and no test puts scripts/ on sys.path."""
+    import ast
+    from consph import tools as ct
+    scripts = sorted((ct.REPO / "scripts").rglob("*.py"))
+    stems = {p.stem for p in scripts}
+    assert {"analyse_collapse", "validate_sod", "accuracy_cost", "bench_evrard"} <= stems
+    bad = []
+    for path in scripts:
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [a.name.split(".")[0] for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module.split(".")[0]]
+            bad += [f"{path.relative_to(ct.REPO)}: imports {n}" for n in names if n in stems]
+        if "sys.path" in path.read_text():
+            bad.append(f"{path.relative_to(ct.REPO)}: edits sys.path")
+    for path in sorted((ct.REPO / "python" / "tests").glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if (isinstance(node, ast.Call) and ast.unparse(node.func).startswith("sys.path.")
+                    and "scripts" in ast.unparse(node).lower()):
+                bad.append(f"{path.name}:{node.lineno}: puts scripts/ on sys.path")
+    assert not bad, "\n".join(bad)

@@ -504,18 +504,17 @@ def run_scene(name: str, out: Path, n_particles=None, ranks=1, threads=None,
 
 def validate(name: str, run: Path, reference=None) -> list:
     """Analyse, print, plot; returns the checks."""
-    if name == "plummer":
-        r = analyse_plummer(run)
-        print(report_plummer(r))
-        plot_plummer(r, run / "plummer_lagrangian.png")
-        print(f"plot written to {run / 'plummer_lagrangian.png'}")
-        return check_plummer(r)
-    if name == "polytrope":
-        r = analyse_polytrope(run)
-        print(report_polytrope(r))
-        plot_polytrope(r, run / "polytrope.png")
-        print(f"plot written to {run / 'polytrope.png'}")
-        return check_polytrope(r)
+    one_plot = {"plummer": (analyse_plummer, report_plummer, plot_plummer, check_plummer,
+                            "plummer_lagrangian.png"),
+                "polytrope": (analyse_polytrope, report_polytrope, plot_polytrope,
+                              check_polytrope, "polytrope.png")}
+    if name in one_plot:
+        analyse, report, plot, check, png = one_plot[name]
+        r = analyse(run)
+        print(report(r))
+        plot(r, run / png)
+        print(f"plot written to {run / png}")
+        return check(r)
     r = analyse_evrard(run)
     print(report_evrard(r))
     plot_evrard(r, run / "evrard_energy.png", run / "evrard_profiles.png", reference)

@@ -195,7 +195,7 @@ def interpolate(glass: Path, n_particles: int, kernel: str, correction: str, n,
             "sph.neighbours.n": as_n(n), "sph.correction": correction}
     try:
         ct.invoke(ct.command("interpolate", POU_SCENE, tmp, sets, threads=threads,
-                        binary=binary), timeout or ct.SCRIPT_TIMEOUT)
+                             binary=binary), timeout or ct.SCRIPT_TIMEOUT)
         rows = read_csv(tmp)
     finally:
         tmp.unlink(missing_ok=True)
@@ -214,19 +214,28 @@ def cost_from_rows(rows: list[dict], first_step: int = FIRST_TIMED_STEP) -> tupl
             float(np.mean([r["pair_interactions"] for r in timed])))
 
 
+def fresh_run(scene: Path, run_dir: Path, kernel: str, correction: str, n, n_particles: int,
+              threads=THREADS, binary=None, timeout: float | None = 3600) -> Path:
+    """``consph run`` of *scene* for one case into an emptied *run_dir*
+    (``--quiet``); returns *run_dir*. Raises ct.ConsphError when the run fails."""
+    run_dir = Path(run_dir)
+    shutil.rmtree(run_dir, ignore_errors=True)
+    sets = {"initial_conditions.n_particles": int(n_particles),
+            "sph.neighbours.n": as_n(n), "sph.kernel": kernel,
+            "sph.correction": correction}
+    ct.invoke(ct.command("run", scene, run_dir, sets, threads=threads, binary=binary,
+                         extra=["--quiet"]), timeout or ct.SCRIPT_TIMEOUT)
+    return run_dir
+
+
 def step_cost(run_dir: Path, kernel: str, correction: str, n, n_particles: int,
               threads=THREADS, binary=None, keep_snapshots: bool = False,
               timeout: float | None = 3600) -> tuple[float, float, float]:
     """Run ``uniform_box`` for one case into *run_dir*; return
     :func:`cost_from_rows` of its diagnostics and the mean neighbours_mean
     of the same rows (the actual neighbour count, below n on the random box)."""
-    run_dir = Path(run_dir)
-    shutil.rmtree(run_dir, ignore_errors=True)
-    sets = {"initial_conditions.n_particles": int(n_particles),
-            "sph.neighbours.n": as_n(n), "sph.kernel": kernel,
-            "sph.correction": correction}
-    ct.invoke(ct.command("run", BOX_SCENE, run_dir, sets, threads=threads, binary=binary,
-                    extra=["--quiet"]), timeout or ct.SCRIPT_TIMEOUT)
+    run_dir = fresh_run(BOX_SCENE, run_dir, kernel, correction, n, n_particles, threads,
+                        binary, timeout)
     rows = ct.read_diagnostics(run_dir)
     seconds, pairs = cost_from_rows(rows)
     neighbours = float(np.mean([r["neighbours_mean"] for r in rows
@@ -242,13 +251,8 @@ def sod_l1(run_dir: Path, kernel: str, correction: str, n, n_particles: int,
     """Run the Sod tube for one case into *run_dir*; return the L1 density
     error of its final snapshot (t = time.end) against the exact solution.
     Raises ct.ConsphError when the run fails or stops short of t_end."""
-    run_dir = Path(run_dir)
-    shutil.rmtree(run_dir, ignore_errors=True)
-    sets = {"initial_conditions.n_particles": int(n_particles),
-            "sph.neighbours.n": as_n(n), "sph.kernel": kernel,
-            "sph.correction": correction}
-    ct.invoke(ct.command("run", SOD_SCENE, run_dir, sets, threads=threads, binary=binary,
-                    extra=["--quiet"]), timeout or ct.SCRIPT_TIMEOUT)
+    run_dir = fresh_run(SOD_SCENE, run_dir, kernel, correction, n, n_particles, threads,
+                        binary, timeout)
     snaps = ct.snapshot_paths(run_dir)
     t_end = sod_end_time()
     if not snaps or abs(ct.snapshot_time(snaps[-1]) - t_end) > 1e-6 * max(t_end, 1.0):

@@ -59,24 +59,17 @@ def cost_table(cases: list[dict], kernels, corrections, neighbours) -> str:
                 else:
                     cells.append("-")
             lines.append(f"{correction:<20}" + "".join(f"{c:>{width}}" for c in cells))
-        cells = []
-        for n in ns:
-            base = lookup.get((kernel, "none", n))
-            cells.append(f"{base['seconds_per_step'] * 1e3:.2f} ms" if base and
-                         base["seconds_per_step"] else "-")
-        lines.append(f"{'(none: s/step)':<20}" + "".join(f"{c:>{width}}" for c in cells))
-        cells = []
-        for n in ns:
-            base = lookup.get((kernel, "none", n))
-            cells.append(f"{base['pair_interactions']:.4g}" if base and
-                         base["pair_interactions"] else "-")
-        lines.append(f"{'(none: pairs/step)':<20}" + "".join(f"{c:>{width}}" for c in cells))
-        cells = []
-        for n in ns:
-            base = lookup.get((kernel, "none", n))
-            cells.append(f"{base['box_neighbours']:.1f}" if base and
-                         base.get("box_neighbours") else "-")
-        lines.append(f"{'(none: neighbours)':<20}" + "".join(f"{c:>{width}}" for c in cells))
+        for label, key, fmt in (("(none: s/step)", "seconds_per_step",
+                                 lambda v: f"{v * 1e3:.2f} ms"),
+                                ("(none: pairs/step)", "pair_interactions",
+                                 lambda v: f"{v:.4g}"),
+                                ("(none: neighbours)", "box_neighbours",
+                                 lambda v: f"{v:.1f}")):
+            cells = []
+            for n in ns:
+                base = lookup.get((kernel, "none", n))
+                cells.append(fmt(base[key]) if base and base.get(key) else "-")
+            lines.append(f"{label:<20}" + "".join(f"{c:>{width}}" for c in cells))
     return "\n".join(lines)
 
 
