@@ -73,9 +73,15 @@ plots), :mod:`.study` (:func:`study`, :func:`main`); every public name is
 re-exported here.
 """
 
-from .measure import *  # noqa: F401,F403
-from .measure import (_case_notes, as_n, cell, number, pareto_front,  # noqa: F401
-                      short_error)
+from .measure import (BOX_SCENE, COLUMNS, CORRECTIONS, FIRST_TIMED_STEP,  # noqa: F401
+                      FULL, FUNCTIONS, GLASS_NEIGHBOURS, POU_SCENE, QUICK,
+                      RESOLUTION_COLUMNS, RESOLUTION_KERNEL, RESOLUTION_N,
+                      SHEPARD_ITERATION_CAP, SOD_SCENE, THREADS, accuracy_rows, as_n, cell,
+                      cost_from_rows, fit_exponent, fit_power_law, fresh_run, glass_sets,
+                      interpolate, make_glass, number, pareto_front, read_csv,
+                      resolution_exponents, resolution_n, resolution_sweep, run_case,
+                      short_error, sod_end_time, sod_l1, step_cost, tag, write_csv,
+                      write_text)
 from .report import (cost_table, measures, pareto_text, plot_accuracy_cost,  # noqa: F401
                      plot_resolution, summary_text)
 from .study import main, study  # noqa: F401
