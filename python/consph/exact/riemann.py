@@ -211,4 +211,3 @@ def main() -> None:
           f"rho*_L = {rho_sl:.6f}, rho*_R = {rho_sr:.6f}")
     for name, x in wave_positions(args.time, 0.0, left, right, args.gamma).items():
         print(f"  {name:<17} x - x0 = {x:+.6f} at t = {args.time:g}")
-

@@ -210,4 +210,3 @@ def main() -> None:
           f"R(t = {args.time:g}) = {big_r:.6f}")
     for lam, a, b, c in zip((0.0, 0.5, 0.9, 1.0), rho, u, p):
         print(f"  r/R = {lam:4.2f}: rho = {a:.6g}, u = {b:.6g}, p = {c:.6g}")
-

@@ -208,4 +208,3 @@ def main(argv=None) -> int:
         ok_all &= ok
         print(f"{'PASS' if ok else 'FAIL'}  {name}: {detail}")
     return 0 if ok_all or not args.check else 1
-

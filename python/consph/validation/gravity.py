@@ -559,4 +559,3 @@ def main(argv=None) -> int:
         print("\nall checks passed" if ok else "\nSOME CHECKS FAILED")
         return 0 if ok else 1
     return 0
-

@@ -208,4 +208,3 @@ def main(argv=None) -> int:
         print("all checks passed" if ok else "SOME CHECKS FAILED")
         return 0 if ok else 1
     return 0
-

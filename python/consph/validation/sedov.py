@@ -186,4 +186,3 @@ def report(result: dict) -> str:
 def main() -> int:
     return cli(__doc__, load, analyse_snapshot, report, plot,
                lambda r: {k: v for k, v in r.items() if k != "profile"})
-

@@ -353,4 +353,3 @@ def cli(doc, load, analyse_snapshot, report, plot, for_json=lambda r: r) -> int:
 
 def main() -> int:
     return cli(__doc__, load, analyse_snapshot, report, plot)
-
