@@ -3,7 +3,7 @@ interpolation on a glass (`consph interpolate`), the partition of unity of
 consistent Shepard, the uncorrected error against n, the fallback counter
 at a free surface, and Sod and Sedov run with corrected gradients.
 The random and low-discrepancy sets are tested in the Rust unit tests
-(`src/hydro/correction/tests.rs`); scripts/accuracy_cost.py runs the full
+(`src/hydro/correction/tests.rs`); scripts/studies/accuracy_cost.py runs the full
 study."""
 
 from __future__ import annotations
@@ -14,9 +14,9 @@ import subprocess
 import numpy as np
 import pytest
 
-import consph_tools as ct
-import validate_sedov
-import validate_sod
+from consph import tools as ct
+from consph.validation import sedov as validate_sedov
+from consph.validation import sod as validate_sod
 
 ROOT = ct.POU_SCENE.parents[1]
 SOD = ROOT / "problems" / "sod.toml"

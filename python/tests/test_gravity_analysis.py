@@ -1,4 +1,4 @@
-"""The gravity analyses (scripts/gravity_accuracy.py, scripts/validate_gravity.py)
+"""The gravity analyses (scripts/validation/gravity_accuracy.py, scripts/validation/validate_gravity.py)
 and the numpy softening reference, on synthetic data with known answers:
 no consph binary needed. Synthetic snapshots follow the contract (rows in a
 shuffled order, matched by ParticleIDs; /Header Time; diagnostics.csv
@@ -13,13 +13,13 @@ import sys
 import numpy as np
 import pytest
 
-import consph_tools as ct
+from consph import tools as ct
 from synthetic import write_diagnostics, write_snapshot
-import gravity_accuracy as ga
+from consph.validation import gravity_accuracy as ga
 import gravity_reference as gr
-import validate_gravity as vg
+from consph.validation import gravity as vg
 
-SCRIPTS = ct.REPO / "scripts"
+SCRIPTS = ct.REPO / "scripts" / "validation"
 
 
 # -- synthetic data --------------------------------------------------------------
@@ -98,7 +98,7 @@ def test_reference_direct_sum_is_newtonian_and_conserves_momentum():
     assert total <= 1e-13 * np.sum(mass * np.linalg.norm(acc, axis=1))
 
 
-# -- consph_tools helpers ---------------------------------------------------------------
+# -- consph.tools helpers ---------------------------------------------------------------
 
 def test_snapshot_lookup_and_rows_by_id(tmp_path):
     pos = np.random.default_rng(0).random((50, 3))

@@ -2,14 +2,14 @@
 
 sigma(M0) must fall as n^-1/2 for random (Poisson) particles and about as
 n^-1 for a halton (low-discrepancy) set, and mean M0 stay near 1
-(ranges in scripts/pou_scaling.py). Eight runs of the binary.
+(ranges in scripts/studies/pou_scaling.py). Eight runs of the binary.
 """
 
 from __future__ import annotations
 
 import pytest
 
-import pou_scaling
+from consph.studies import pou_scaling
 
 N = 32 ** 3
 NS = [256, 512, 1024, 2048]

@@ -1,4 +1,4 @@
-"""yt and pynbody read consph snapshots (through scripts/consph_yt.py) and
+"""yt and pynbody read consph snapshots (through python/consph/yt_frontend.py) and
 see the same positions, masses and densities as h5py, in code and cgs units."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import h5py
 import numpy as np
 import pytest
 
-import consph_yt
+from consph import yt_frontend as consph_yt
 from snapshot_util import by_id, units
 
 

@@ -1,4 +1,3 @@
-#!/usr/bin/env python3
 """Exact solution of the 1D Riemann problem for an ideal (gamma-law) gas.
 
 Follows Toro, *Riemann Solvers and Numerical Methods for Fluid Dynamics*,
@@ -12,10 +11,10 @@ Follows Toro, *Riemann Solvers and Numerical Methods for Fluid Dynamics*,
   (eq. 4.9);
 - the self-similar solution W(x/t) is sampled as in section 4.5 (eqs. 4.50-4.64).
 
-Used by validate_sod.py and python/tests/test_exact_solutions.py. Running the
-module prints the star state and wave positions of the Sod tube::
+Used by consph.validation.sod and python/tests/test_exact_solutions.py. Its command
+line prints the star state and wave positions of the Sod tube::
 
-    scripts/riemann_exact.py [--gamma 1.6666666666666667] [--time 0.2]
+    scripts/validation/riemann_exact.py [--gamma 1.6666666666666667] [--time 0.2]
 """
 
 from __future__ import annotations
@@ -212,7 +211,3 @@ def main() -> None:
           f"rho*_L = {rho_sl:.6f}, rho*_R = {rho_sr:.6f}")
     for name, x in wave_positions(args.time, 0.0, left, right, args.gamma).items():
         print(f"  {name:<17} x - x0 = {x:+.6f} at t = {args.time:g}")
-
-
-if __name__ == "__main__":
-    main()

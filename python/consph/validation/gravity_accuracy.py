@@ -1,4 +1,3 @@
-#!/usr/bin/env python3
 """Accuracy and cost of the gravity tree against direct summation, on the
 Plummer sphere of problems/plummer.toml (G = M = a = 1, fixed softening).
 
@@ -22,7 +21,7 @@ non-zero otherwise.
 Runs go to OUT/direct, OUT/geometric_0.7, OUT/relative_0.0025, ...;
 `--from DIR` analyses such a folder again without running anything.
 
-    .venv/bin/python scripts/gravity_accuracy.py [--n-particles 100000]
+    .venv/bin/python scripts/validation/gravity_accuracy.py [--n-particles 100000]
         [--ranks 1|2] [--threads T] [--out DIR | --from DIR] [--csv FILE] [--check]
 
 The reduced version of these checks runs in python/tests/test_gravity.py.
@@ -32,13 +31,11 @@ from __future__ import annotations
 
 import argparse
 import csv
-import sys
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import consph_tools as ct  # noqa: E402
+from .. import tools as ct
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = ROOT / "problems" / "plummer.toml"
@@ -211,7 +208,3 @@ def main(argv=None) -> int:
         print("all checks passed" if ok else "SOME CHECKS FAILED")
         return 0 if ok else 1
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

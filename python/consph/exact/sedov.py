@@ -1,4 +1,3 @@
-#!/usr/bin/env python3
 """Sedov-Taylor point-blast similarity solution in 3D (spherical symmetry).
 
 A point energy E released at t = 0 in a cold uniform gas of density rho0 and
@@ -43,7 +42,7 @@ profiles agree with the closed form of Landau & Lifshitz to ~1e-9 at gamma = 5/3
 xi is converged to ~1e-8 for gamma <= 4, degrading towards gamma = 7 (1e-5 at 6),
 where the solution steepens at the shock. gamma >= 7 is rejected.
 
-    scripts/sedov_exact.py [--gamma 1.6666666666666667] [--energy 1] [--time 0.05]
+    scripts/validation/sedov_exact.py [--gamma 1.6666666666666667] [--energy 1] [--time 0.05]
 """
 
 from __future__ import annotations
@@ -211,7 +210,3 @@ def main() -> None:
           f"R(t = {args.time:g}) = {big_r:.6f}")
     for lam, a, b, c in zip((0.0, 0.5, 0.9, 1.0), rho, u, p):
         print(f"  r/R = {lam:4.2f}: rho = {a:.6g}, u = {b:.6g}, p = {c:.6g}")
-
-
-if __name__ == "__main__":
-    main()
