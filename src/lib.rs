@@ -27,6 +27,7 @@ pub mod progress;
 pub mod scene;
 pub mod signals;
 pub mod simd;
+pub mod space;
 pub mod units;
 
 pub use error::{Error, Result};

@@ -2,13 +2,14 @@
 //! Wendland self-contribution bias) and brute-force sums over every
 //! particle, periodic and open, for random particles.
 
-use consph::domain::{build_groups, sort_order, Group};
 use consph::hydro::density::{solve_density, DensityParams};
 use consph::hydro::partition_of_unity::{partition_of_unity, Moments};
 use consph::kernel::{CubicSpline, Kernel, WendlandC2, WendlandC4, WendlandC6};
-use consph::neighbours::{Boundary, NeighbourTree, Open, Periodic, SimBox};
+use consph::neighbours::NeighbourTree;
 use consph::particles::Particles;
 use consph::problems::{lattice_positions, random_positions};
+use consph::space::{build_groups, sort_order, Group};
+use consph::space::{Boundary, Open, Periodic, SimBox};
 use std::f64::consts::PI;
 
 /// Particles of equal mass (total 1) sorted into key order, with groups and
@@ -22,7 +23,7 @@ fn solve<K: Kernel, B: Boundary>(
 ) -> (
     Particles,
     consph::hydro::density::DensityReport,
-    Vec<consph::domain::Group>,
+    Vec<consph::space::Group>,
 ) {
     let np = pos.len();
     let mut p = Particles::new(

@@ -6,12 +6,13 @@
 //! add to the whole (the canonical index order used instead costs nothing).
 
 use super::BenchArgs;
-use crate::domain::{build_groups, sort_order};
 use crate::hydro::density::{first_guess, solve_density, DensityParams};
 use crate::hydro::partition_of_unity::partition_of_unity;
 use crate::kernel::{Kernel, WendlandC4};
-use crate::neighbours::{Boundary, Candidates, NeighbourTree, Open, Periodic, SimBox};
+use crate::neighbours::{Candidates, NeighbourTree};
 use crate::problems::{generate, Generator, IcParams};
+use crate::space::{build_groups, sort_order};
+use crate::space::{Boundary, Open, Periodic, SimBox};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -143,7 +144,7 @@ struct Timing {
 fn one<K: Kernel, B: Boundary>(
     bnd: &B,
     parts: &mut crate::particles::Particles,
-    groups: &[crate::domain::Group],
+    groups: &[crate::space::Group],
     tree: &NeighbourTree,
     params: &DensityParams,
 ) -> Result<Timing, String> {

@@ -6,15 +6,16 @@
 //! it.
 
 use super::BenchArgs;
-use crate::domain::{build_groups, sort_order};
 use crate::hydro::correction::NoCorrection;
 use crate::hydro::density::{first_guess, solve_density, DensityParams};
 use crate::hydro::force::{hydro_forces, ViscosityParams};
 use crate::hydro::partition_of_unity::partition_of_unity;
 use crate::kernel::WendlandC4;
-use crate::neighbours::{NeighbourTree, Periodic, ScatterTree, SimBox};
+use crate::neighbours::{NeighbourTree, ScatterTree};
 use crate::particles::Particles;
 use crate::problems::{random_positions, Rng};
+use crate::space::{build_groups, sort_order};
+use crate::space::{Periodic, SimBox};
 use rayon::prelude::*;
 use std::time::Instant;
 

@@ -28,12 +28,13 @@
 //! periodic box are minimum images of differences, so no image copies are
 //! made, and one rank that owns everything needs no ghosts at all.
 
-use super::sort_order;
-use super::Group;
 use crate::comm::Comm;
 use crate::math::{norm, Vec3};
-use crate::neighbours::{extremes, Boundary, NeighbourTree, ScatterTree, SimBox};
+use crate::neighbours::{NeighbourTree, ScatterTree};
 use crate::particles::{Particles, GHOST_WORDS};
+use crate::space::sort_order;
+use crate::space::Group;
+use crate::space::{extremes, Boundary, SimBox};
 use rayon::prelude::*;
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -422,8 +423,8 @@ fn touches<B: Boundary>(bnd: &B, c: Vec3, r: f64, lo: Vec3, hi: Vec3) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::domain::{build_groups, sort_order};
-    use crate::neighbours::{Open, Periodic, SimBox};
+    use crate::space::{build_groups, sort_order};
+    use crate::space::{Open, Periodic, SimBox};
 
     fn points(n: usize, seed: u64) -> Vec<Vec3> {
         let mut s = seed;

@@ -10,16 +10,12 @@
 //! the implied octree are the compact groups that share one neighbour
 //! query.
 
-mod groups;
 mod halo;
-mod keys;
 mod migrate;
 mod params;
 mod split;
 
-pub use groups::{build_groups, Group};
 pub use halo::Halo;
-pub use keys::{curve_key, sort_order, KEY_BITS};
 pub use migrate::{migrate, Migration};
 pub use params::DomainParams;
 pub use split::{balanced_split, KeySplit};

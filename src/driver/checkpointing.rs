@@ -19,9 +19,9 @@ use crate::domain::KeySplit;
 use crate::io::checkpoint::{checkpoint_path, write_checkpoint, Checkpoint, RankShare, RunState};
 use crate::io::OutputParams;
 use crate::kernel::Kernel;
-use crate::neighbours::Boundary;
 use crate::scene::RunPlan;
 use crate::signals;
+use crate::space::Boundary;
 use std::time::{Duration, Instant};
 
 /// When checkpoints are due.

@@ -14,7 +14,8 @@
 use super::Simulation;
 use crate::hydro::correction::{build_corrections, kernel_sums, Built, Correction};
 use crate::kernel::Kernel;
-use crate::neighbours::{Boundary, NeighbourTree};
+use crate::neighbours::NeighbourTree;
+use crate::space::Boundary;
 use std::time::Instant;
 
 /// What the corrections hold between the stages of a step.

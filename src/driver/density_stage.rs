@@ -4,12 +4,13 @@
 //! refreshed on the ghosts at the end.
 
 use super::{shifted, Simulation, Traffic};
-use crate::domain::{build_groups, curve_key, Group};
 use crate::hydro::density::{
     first_guess_distributed, solve_density_within, DensityParams, DensityReport, Within,
 };
 use crate::kernel::Kernel;
-use crate::neighbours::{Boundary, NeighbourTree};
+use crate::neighbours::NeighbourTree;
+use crate::space::Boundary;
+use crate::space::{build_groups, curve_key, Group};
 use std::time::Instant;
 
 /// A particle's halo first reaches this factor times its starting H: room

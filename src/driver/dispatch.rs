@@ -5,8 +5,8 @@ use crate::comm::Comm;
 use crate::io::checkpoint::Checkpoint;
 use crate::io::folder::{prepare_output_folder, MadeFolder};
 use crate::kernel::{CubicSpline, Kernel, KernelKind, WendlandC2, WendlandC4, WendlandC6};
-use crate::neighbours::{Boundary, Open, Periodic};
 use crate::scene::RunPlan;
+use crate::space::{Boundary, Open, Periodic};
 
 /// Where a run starts: its initial conditions, or a checkpoint (this
 /// rank's share of either).

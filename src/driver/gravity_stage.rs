@@ -13,8 +13,8 @@ use super::Simulation;
 use crate::gravity::{direct_field, tree_field, Field, Opening, SofteningKind, SolverKind};
 use crate::kernel::Kernel;
 use crate::math::norm;
-use crate::neighbours::Boundary;
 use crate::scene::GravityPlan;
+use crate::space::Boundary;
 use std::time::Instant;
 
 impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {

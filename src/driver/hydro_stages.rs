@@ -11,7 +11,8 @@ use crate::hydro::force::{hydro_forces, ViscosityParams};
 use crate::integrate::limiter::{settled_limits, LimiterExchange};
 use crate::integrate::Stepping;
 use crate::kernel::Kernel;
-use crate::neighbours::{Boundary, NeighbourTree, ScatterTree};
+use crate::neighbours::{NeighbourTree, ScatterTree};
+use crate::space::Boundary;
 use std::time::Instant;
 
 /// The Balsara switch's floor, ε c / H, against shear-free gas at rest.

@@ -5,8 +5,8 @@
 
 use crate::comm::Comm;
 use crate::eos::Eos;
-use crate::neighbours::SimBox;
 use crate::particles::{listed, particles_count, Particles, MAX_LISTED};
+use crate::space::SimBox;
 use std::path::Path;
 
 /// The rank that checks `id` for duplicates (a multiplicative hash, so

@@ -11,7 +11,7 @@ use crate::hydro::correction::{
 use crate::hydro::partition_of_unity::partition_of_unity;
 use crate::kernel::Kernel;
 use crate::math::Vec3;
-use crate::neighbours::Boundary;
+use crate::space::Boundary;
 use std::f64::consts::PI;
 use std::time::Instant;
 

@@ -11,9 +11,9 @@ use crate::eos::Eos;
 use crate::hydro::correction::CorrectionKind;
 use crate::hydro::force::ViscosityParams;
 use crate::kernel::Kernel;
-use crate::neighbours::Boundary;
 use crate::particles::Particles;
 use crate::scene::{HydroPlan, RunPlan};
+use crate::space::Boundary;
 
 /// Fraction of the velocity kept after each relaxation step.
 const KEEP: f64 = 0.9;

@@ -9,10 +9,10 @@ use super::ic_checks::{check_inside_box, check_internal_energy, check_unique_ids
 use crate::comm::Comm;
 use crate::io::ic::read_ic_slab;
 use crate::math::wrap_into_box;
-use crate::neighbours::{extremes, SimBox};
 use crate::particles::{check_fields, Particles};
 use crate::problems::{generate, BoundaryKind, GasContext, Generator, Positions};
 use crate::scene::RunPlan;
+use crate::space::{extremes, SimBox};
 
 /// This rank's particles and the global box.
 pub struct InitialState {

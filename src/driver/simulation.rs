@@ -17,17 +17,17 @@ use super::output::{diagnostics_row, Work};
 use super::{global_bounding, InitialState, RunOptions};
 use crate::comm::Comm;
 use crate::diagnostics::{conserved, pou_stats, Conserved, DiagnosticsCsv, PouStats, Timers};
-use crate::domain::{
-    balanced_split, build_groups, curve_key, migrate, sort_order, Group, Halo, KeySplit,
-};
+use crate::domain::{balanced_split, migrate, Halo, KeySplit};
 use crate::hydro::correction::CorrectionKind;
 use crate::hydro::density::DensityReport;
 use crate::hydro::partition_of_unity::partition_of_unity;
 use crate::io::snapshot::{snapshot_path, write_snapshot_ranks, ForceRows, SnapshotMeta};
 use crate::kernel::Kernel;
-use crate::neighbours::{Boundary, NeighbourTree, SimBox};
+use crate::neighbours::NeighbourTree;
 use crate::particles::{check_coincident, Particles};
 use crate::scene::RunPlan;
+use crate::space::{build_groups, curve_key, sort_order, Group};
+use crate::space::{Boundary, SimBox};
 use crate::with_correction;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;

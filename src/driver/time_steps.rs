@@ -22,7 +22,7 @@ use crate::integrate::bins::{allowed_bin, bin_for, ticks, woken_end, BINS, TICKS
 use crate::integrate::Stepping;
 use crate::kernel::Kernel;
 use crate::math::wrap_into_box;
-use crate::neighbours::Boundary;
+use crate::space::Boundary;
 
 /// Where a run is on its time line.
 #[derive(Debug, Clone, Copy)]
@@ -317,7 +317,7 @@ fn cut_step(
     bin: u8,
     tick: u64,
     dt_tick: f64,
-    sim_box: &crate::neighbours::SimBox,
+    sim_box: &crate::space::SimBox,
 ) -> f64 {
     let cut = 0.5 * (p.tick_end[i] - end) as f64 * dt_tick;
     let elapsed = (tick - p.tick_begin[i]) as f64 * dt_tick;

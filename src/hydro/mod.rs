@@ -5,5 +5,6 @@
 pub mod correction;
 pub mod density;
 pub mod force;
+pub mod neighbour_number;
 pub mod params;
 pub mod partition_of_unity;

@@ -1,9 +1,9 @@
 //! `[sph]`: the kernel, the neighbour number, the h solve and the
 //! consistency correction.
 
+use super::neighbour_number::NeighbourParams;
 use crate::hydro::correction::{CorrectionKind, CorrectionParams};
 use crate::kernel::KernelKind;
-use crate::neighbours::NeighbourParams;
 use serde::{Deserialize, Serialize};
 
 /// `[sph]` of a scene.

@@ -24,9 +24,10 @@
 //! each rank pairs them with its own particles: each pair is then seen
 //! once, by the neighbour's owner, on any number of ranks.
 
-use crate::domain::Group;
 use crate::math::Vec3;
-use crate::neighbours::{Boundary, ScatterTree};
+use crate::neighbours::ScatterTree;
+use crate::space::Boundary;
+use crate::space::Group;
 use rayon::prelude::*;
 use std::ops::Range;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -283,8 +284,8 @@ pub fn neighbour_limits<B: Boundary>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::domain::{build_groups, curve_key};
-    use crate::neighbours::{Open, SimBox};
+    use crate::space::{build_groups, curve_key};
+    use crate::space::{Open, SimBox};
 
     /// A line of particles 0.1 apart with H = 0.25: each has two
     /// neighbours on either side.

@@ -13,9 +13,9 @@
 //! side's, so sums over them keep the canonical order. (The gravity tree of
 //! a later issue carries the same per-node bound.)
 
-use super::Boundary;
-use crate::domain::Group;
 use crate::math::Vec3;
+use crate::space::Boundary;
+use crate::space::Group;
 
 /// A node over a run of groups: their bounding box and largest H; a leaf
 /// holds group `first`.
@@ -187,8 +187,8 @@ impl ScatterTree {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::domain::{build_groups, sort_order};
-    use crate::neighbours::{Open, Periodic, SimBox};
+    use crate::space::{build_groups, sort_order};
+    use crate::space::{Open, Periodic, SimBox};
 
     /// Against brute force on a set whose H varies a hundredfold: every
     /// pair with r < max(H_a, H_b) is among the candidates, in index order.

@@ -2,8 +2,8 @@
 //! query points near edges and corners.
 
 use super::*;
-use crate::domain::{build_groups, sort_order};
 use crate::math::{norm2, Vec3};
+use crate::space::{build_groups, sort_order};
 
 fn xorshift(seed: u64) -> impl FnMut() -> f64 {
     let mut s = seed | 1;

@@ -11,9 +11,9 @@
 //! tree, the threads or the ranks, so sums over candidates in that order
 //! are reproducible bit for bit.
 
-use super::{Boundary, Open, Periodic, SimBox};
-use crate::domain::Group;
 use crate::math::Vec3;
+use crate::space::Group;
+use crate::space::{Boundary, Open, Periodic, SimBox};
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 
 /// Groups and a k-d tree over their centres.

@@ -6,12 +6,13 @@
 
 use super::pass::fill_neighbourhood;
 use super::{shepard_interpolant, Built, Correction, Interpolant, Neighbourhood, FLAG};
-use crate::domain::Group;
 use crate::hydro::density::PairScratch;
 use crate::kernel::Kernel;
 use crate::math::Vec3;
-use crate::neighbours::{Boundary, Candidates, NeighbourTree};
+use crate::neighbours::{Candidates, NeighbourTree};
 use crate::particles::Particles;
+use crate::space::Boundary;
+use crate::space::Group;
 use rayon::prelude::*;
 
 /// The interpolant of `field` at every member of `groups` (in group

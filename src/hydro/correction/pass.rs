@@ -4,12 +4,13 @@
 //! schemes.
 
 use super::{Correction, Neighbourhood, FLAG};
-use crate::domain::Group;
 use crate::hydro::density::{select_within, PairScratch};
 use crate::kernel::Kernel;
 use crate::math::Vec3;
-use crate::neighbours::{Boundary, Candidates, NeighbourTree, Open};
+use crate::neighbours::{Candidates, NeighbourTree};
 use crate::particles::Particles;
+use crate::space::Group;
+use crate::space::{Boundary, Open};
 use rayon::prelude::*;
 
 /// Fills `nb` with the neighbours b of a particle at `xa` with r_ab < `h`

@@ -3,17 +3,18 @@
 //! `python/tests/test_corrections.py`).
 
 use super::*;
-use crate::domain::{build_groups, sort_order};
 use crate::hydro::density::{first_guess, solve_density, DensityParams};
 use crate::kernel::WendlandC4;
-use crate::neighbours::SimBox;
-use crate::neighbours::{NeighbourTree, Periodic};
+use crate::neighbours::NeighbourTree;
 use crate::particles::Particles;
 use crate::problems::{halton_positions, random_positions};
+use crate::space::Periodic;
+use crate::space::SimBox;
+use crate::space::{build_groups, sort_order};
 
 struct Set {
     parts: Particles,
-    groups: Vec<crate::domain::Group>,
+    groups: Vec<crate::space::Group>,
     tree: NeighbourTree,
     bnd: Periodic,
 }

@@ -16,8 +16,8 @@
 //! all-gather, and the guess is the one-rank guess, bit for bit.
 
 use crate::comm::Comm;
-use crate::domain::KEY_BITS;
-use crate::neighbours::SimBox;
+use crate::space::SimBox;
+use crate::space::KEY_BITS;
 use std::f64::consts::PI;
 
 /// The first and last cell of one rank's keys at one level, and their

@@ -17,11 +17,12 @@
 //! re-queries only when a member's sphere leaves the candidates' sphere.
 
 use super::sums::{density_sums, select_within, tighten, PairScratch};
-use crate::domain::Group;
 use crate::kernel::Kernel;
-use crate::neighbours::{Boundary, Candidates, NeighbourTree, Open};
+use crate::neighbours::{Candidates, NeighbourTree};
 use crate::particles::Particles;
 use crate::progress::Progress;
+use crate::space::Group;
+use crate::space::{Boundary, Open};
 use rayon::prelude::*;
 use std::f64::consts::PI;
 use std::fmt;

@@ -16,7 +16,8 @@
 
 use crate::kernel::Kernel;
 use crate::math::Vec3;
-use crate::neighbours::{Boundary, Candidates};
+use crate::neighbours::Candidates;
+use crate::space::Boundary;
 
 /// Accumulator lanes of the dense pair loops.
 pub const LANES: usize = 4;
@@ -231,10 +232,11 @@ pub fn density_sums<K: Kernel>(near: &PairScratch, h: f64) -> DensitySums {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::domain::{build_groups, sort_order};
     use crate::kernel::WendlandC4;
-    use crate::neighbours::{NeighbourTree, Open, Periodic, SimBox};
+    use crate::neighbours::NeighbourTree;
     use crate::problems::random_positions;
+    use crate::space::{build_groups, sort_order};
+    use crate::space::{Open, Periodic, SimBox};
 
     fn setup() -> (Vec<Vec3>, Vec<f64>, NeighbourTree, SimBox) {
         let b = SimBox {

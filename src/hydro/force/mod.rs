@@ -31,13 +31,14 @@ mod params;
 
 pub use params::{AlphaSwitch, ViscosityParams};
 
-use crate::domain::Group;
 use crate::hydro::correction::{Correction, Pair, FLAG};
 use crate::kernel::Kernel;
 use crate::math::Vec3;
-use crate::neighbours::{Boundary, ScatterTree};
+use crate::neighbours::ScatterTree;
 use crate::particles::Particles;
 use crate::progress::Progress;
+use crate::space::Boundary;
+use crate::space::Group;
 use rayon::prelude::*;
 
 /// What the force loop gives per particle.

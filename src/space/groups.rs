@@ -95,8 +95,8 @@ fn make_group(start: usize, end: usize, pos: &[Vec3]) -> Group {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::domain::sort_order;
-    use crate::neighbours::SimBox;
+    use crate::space::sort_order;
+    use crate::space::SimBox;
 
     #[test]
     fn groups_cover_all_particles_once_and_are_compact() {

@@ -18,8 +18,8 @@
 //!   children of a cell in Gray-code order, so its first four (and first
 //!   two) children form a half (a quarter) of the cell.
 
+use super::SimBox;
 use crate::math::Vec3;
-use crate::neighbours::SimBox;
 use rayon::prelude::*;
 
 /// Bits per dimension.
