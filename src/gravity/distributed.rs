@@ -11,9 +11,10 @@
 //! has an entry per particle; those of inactive particles are zero.
 
 use super::direct::direct_sum_at;
-use super::essential::{export, import, target_boxes, TargetBox};
+use super::essential::{export, import, target_boxes};
 use super::group_walk::field_grouped;
 use super::octree::Octree;
+use super::target_box::TargetBox;
 use super::walk::{Field, Opening};
 use crate::comm::Comm;
 use crate::kernel::Kernel;

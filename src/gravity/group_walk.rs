@@ -11,12 +11,12 @@
 //! lanes. At the same setting this is about twice as accurate as the
 //! per-target walk and faster (`consph bench gravity`).
 
-use super::essential::{cut_boxes, TargetBox};
 use super::multipole::{far_field, Quadrupole};
 use super::octree::Octree;
-use super::softening::Softening;
+use super::target_box::{cut_boxes, TargetBox};
 use super::walk::{Field, Opening};
 use crate::kernel::Kernel;
+use crate::kernel::Softening;
 use crate::math::Vec3;
 use rayon::prelude::*;
 

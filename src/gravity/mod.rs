@@ -3,10 +3,11 @@
 //!
 //! The pieces, each in its own file:
 //!
-//! * [`softening`]: the force and potential of a point mass spread over the
-//!   SPH kernel (Price & Monaghan 2007), Newtonian beyond the softening
-//!   length ε (the kernel's support radius), with ∂φ/∂ε for adaptive
-//!   softening and the Plummer-equivalent length (Dehnen 2001);
+//! * [`crate::kernel::softening`] (outside this folder, since the hydro
+//!   side needs it too): the force and potential of a point mass spread
+//!   over the SPH kernel (Price & Monaghan 2007), Newtonian beyond the
+//!   softening length ε (the kernel's support radius), with ∂φ/∂ε for
+//!   adaptive softening and the Plummer-equivalent length (Dehnen 2001);
 //! * [`direct`]: O(N²) direct summation with the symmetrised pair softening,
 //!   the reference the tree is tested against;
 //! * [`multipole`]: monopole and traceless quadrupole moments and their far
@@ -16,6 +17,8 @@
 //! * [`walk`]: the walk with the geometric or relative (Springel 2005)
 //!   opening criterion, parallel over targets;
 //! * [`group_walk`]: the walk the run uses, once per group of targets;
+//! * [`target_box`]: the boxes that describe a set of targets (a cut
+//!   through a tree) and the opening test made conservative over a box;
 //! * [`essential`]: the locally essential tree another rank needs, made
 //!   from that rank's target boxes (docs/design.md §4);
 //! * [`distributed`]: the field at a rank's particles from every rank's,
@@ -35,7 +38,7 @@ pub mod group_walk;
 pub mod multipole;
 pub mod octree;
 pub mod params;
-pub mod softening;
+pub mod target_box;
 pub mod walk;
 
 #[cfg(test)]
@@ -46,5 +49,4 @@ pub use distributed::{direct_field, tree_field};
 pub use group_walk::{field_grouped, GROUP_SIZE};
 pub use octree::{Node, Octree, DEFAULT_LEAF_SIZE};
 pub use params::{GravityParams, OpeningKind, SofteningKind, SolverKind};
-pub use softening::{dphi_deps, force_factor, plummer_equivalent, potential, Softening};
 pub use walk::{accelerations, field, Field, Opening};
