@@ -8,8 +8,8 @@
 //! softening of their §2). The pair factor is symmetric to the last bit, so
 //! Σ m_a a_a = 0 to rounding; the self term is left out of φ.
 
-use super::softening::Softening;
 use crate::kernel::Kernel;
+use crate::kernel::Softening;
 use crate::math::Vec3;
 use rayon::prelude::*;
 

@@ -26,8 +26,8 @@
 
 use super::multipole::far_field;
 use super::octree::Octree;
-use super::softening::Softening;
 use crate::kernel::Kernel;
+use crate::kernel::Softening;
 use crate::math::Vec3;
 use rayon::prelude::*;
 

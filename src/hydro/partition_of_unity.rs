@@ -16,17 +16,18 @@
 //!
 //! With adaptive gravitational softening (ε = H) it also sums the ζ term of
 //! Price & Monaghan (2007, eq. 27), written for the support radius H
-//! (∂H/∂ρ = −H/(3ρ)) with ∂φ/∂ε = D(q)/ε² ([`crate::gravity::softening`]):
+//! (∂H/∂ρ = −H/(3ρ)) with ∂φ/∂ε = D(q)/ε² ([`crate::kernel::softening`]):
 //! ζ_a = −1/(3 ρ_a H_a) Σ_{b≠a} m_b D(r_ab / H_a).
 
-use crate::domain::Group;
-use crate::gravity::Softening;
 use crate::hydro::density::{lane_sum, select_within, PairScratch, LANES};
 use crate::kernel::Kernel;
+use crate::kernel::Softening;
 use crate::math::{norm, Vec3};
-use crate::neighbours::{Boundary, Candidates, NeighbourTree, Open};
+use crate::neighbours::{Candidates, NeighbourTree};
 use crate::particles::Particles;
 use crate::progress::Progress;
+use crate::space::Group;
+use crate::space::{Boundary, Open};
 use rayon::prelude::*;
 
 /// Per-particle moments of one particle.

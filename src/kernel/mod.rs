@@ -22,6 +22,8 @@ mod wendland_c2;
 mod wendland_c4;
 mod wendland_c6;
 
+pub mod softening;
+
 #[cfg(test)]
 mod tests;
 
@@ -29,6 +31,8 @@ pub use cubic_spline::CubicSpline;
 pub use wendland_c2::WendlandC2;
 pub use wendland_c4::WendlandC4;
 pub use wendland_c6::WendlandC6;
+
+pub use softening::Softening;
 
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;

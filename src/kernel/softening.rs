@@ -40,7 +40,7 @@
 //! fetched once); the free functions [`force_factor`], [`potential`],
 //! [`dphi_deps`] look the table up on every call and are for tests and setup.
 
-use crate::kernel::Kernel;
+use super::Kernel;
 use std::any::TypeId;
 use std::collections::HashMap;
 use std::f64::consts::PI;

@@ -8,8 +8,8 @@ use crate::gravity::GravityParams;
 use crate::hydro::correction::CorrectionKind;
 use crate::hydro::force::ViscosityParams;
 use crate::io::{flatten_params, ParamValue};
-use crate::neighbours::SimBox;
 use crate::problems::{CloudCgs, Generator};
+use crate::space::SimBox;
 use crate::units::{Units, UnitsParams};
 use std::f64::consts::PI;
 use std::fmt::Write as _;
@@ -203,7 +203,7 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
     s.initial_conditions.validate().map_err(loc)?;
     s.sph.validate().map_err(loc)?;
     s.output.validate().map_err(loc)?;
-    s.domain.validate().map_err(loc)?;
+    s.domain.validate().map_err(|e| loc(e.to_string()))?;
     let hydro = match &s.hydro {
         Some(_) => {
             let eos = s.eos.clone().unwrap_or_default().resolve().map_err(loc)?;
@@ -237,7 +237,8 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
     };
     let gravity = match &s.gravity {
         Some(g) => {
-            g.validate(hydro.is_some()).map_err(loc)?;
+            g.validate(hydro.is_some())
+                .map_err(|e| loc(e.to_string()))?;
             let ic = &s.initial_conditions;
             if ic.generator != Generator::File && ic.periodic() {
                 return Err(loc(
@@ -280,7 +281,11 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
         None => ic.n_particles.expect("validated"),
     };
     let kernel = s.sph.kernel;
-    let n = s.sph.neighbours.resolve(kernel, n_particles).map_err(loc)?;
+    let n = s
+        .sph
+        .neighbours
+        .resolve(kernel, n_particles)
+        .map_err(|e| loc(e.to_string()))?;
     check_n_fits(n, n_particles, ic).map_err(loc)?;
     let name = s.scene.name.clone().unwrap_or_else(|| {
         loaded
@@ -657,7 +662,7 @@ impl RunPlan {
 
 /// The Plummer-equivalent length of softening length `eps` with `kernel`.
 fn plummer_equivalent_of(kernel: crate::kernel::KernelKind, eps: f64) -> f64 {
-    use crate::gravity::plummer_equivalent;
+    use crate::kernel::softening::plummer_equivalent;
     use crate::kernel::{CubicSpline, KernelKind, WendlandC2, WendlandC4, WendlandC6};
     match kernel {
         KernelKind::WendlandC2 => plummer_equivalent::<WendlandC2>(eps),
