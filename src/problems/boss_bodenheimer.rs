@@ -48,7 +48,6 @@
 //!   negative below ρ_crit), else `initial_conditions.internal_energy`.
 
 use super::symmetric_sphere::symmetric_lattice_sphere;
-use super::IcParams;
 use crate::eos::Eos;
 use crate::math::Vec3;
 use crate::units::{Units, UnitsParams};
@@ -77,16 +76,6 @@ pub struct CloudCgs {
 }
 
 impl CloudCgs {
-    /// The cloud of `[initial_conditions]` (defaults for absent keys).
-    pub fn of(ic: &IcParams) -> CloudCgs {
-        CloudCgs {
-            mass_g: ic.cloud_mass_g.unwrap_or(BB_MASS_G),
-            radius_cm: ic.cloud_radius_cm.unwrap_or(BB_RADIUS_CM),
-            omega_rad_s: ic.angular_velocity_rad_s.unwrap_or(BB_ANGULAR_VELOCITY),
-            amplitude: ic.perturbation_amplitude.unwrap_or(BB_AMPLITUDE),
-        }
-    }
-
     /// The mean density 3M / (4π R³), g/cm³.
     pub fn density_cgs(&self) -> f64 {
         3.0 * self.mass_g / (4.0 * PI * self.radius_cm.powi(3))

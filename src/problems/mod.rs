@@ -12,6 +12,7 @@
 //! snapshot-layout HDF5 file instead (see `io::ic`).
 
 mod boss_bodenheimer;
+mod check;
 mod evrard;
 mod halton;
 mod lattice;
@@ -47,8 +48,8 @@ pub use symmetric_sphere::symmetric_lattice_sphere;
 
 use crate::kernel::{CubicSpline, KernelKind, WendlandC2, WendlandC4, WendlandC6};
 use crate::math::Vec3;
-use crate::neighbours::SimBox;
 use crate::particles::Particles;
+use crate::space::SimBox;
 
 /// What generators of gas need from the rest of the scene.
 #[derive(Debug, Clone, Copy)]
