@@ -27,13 +27,14 @@ impl Default for DomainParams {
 
 impl DomainParams {
     /// Checks the values.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> crate::Result<()> {
         if !(self.max_imbalance.is_finite() && self.max_imbalance >= 1.0) {
             return Err(format!(
                 "domain.max_imbalance = {}: must be a number ≥ 1 (the most loaded rank's \
                  work over the mean; 1.10 allows 10 %)",
                 self.max_imbalance
-            ));
+            )
+            .into());
         }
         Ok(())
     }

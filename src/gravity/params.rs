@@ -88,20 +88,22 @@ impl Default for GravityParams {
 
 impl GravityParams {
     /// Checks the values; `hydro` when the scene has `[hydro]`.
-    pub fn validate(&self, hydro: bool) -> Result<(), String> {
+    pub fn validate(&self, hydro: bool) -> crate::Result<()> {
         if !(self.theta.is_finite() && self.theta > 0.0 && self.theta < 2.0) {
             return Err(format!(
                 "gravity.theta = {}: must lie in (0, 2) (0.5 is the default; smaller is \
                  more accurate)",
                 self.theta
-            ));
+            )
+            .into());
         }
         if !(self.tolerance.is_finite() && self.tolerance > 0.0 && self.tolerance < 1.0) {
             return Err(format!(
                 "gravity.tolerance = {}: must lie in (0, 1) (0.0025 is the default; smaller \
                  is more accurate)",
                 self.tolerance
-            ));
+            )
+            .into());
         }
         match (self.softening, self.softening_length) {
             (SofteningKind::Fixed, None) => Err(
@@ -111,7 +113,8 @@ impl GravityParams {
             ),
             (SofteningKind::Fixed, Some(e)) if !(e.is_finite() && e > 0.0) => Err(format!(
                 "gravity.softening_length = {e}: must be a positive length (code units)"
-            )),
+            )
+            .into()),
             (SofteningKind::Adaptive, Some(_)) => Err(
                 "gravity.softening_length is only read with softening = \"fixed\"; drop it \
                  (adaptive softening uses ε = H)"
@@ -153,19 +156,30 @@ mod tests {
             fixed.opening_criterion(),
             Opening::Relative { tolerance: 0.0025 }
         );
-        let e = GravityParams::default().validate(true).unwrap_err();
+        let e = GravityParams::default()
+            .validate(true)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("gravity.softening_length"), "{e}");
         let adaptive = GravityParams {
             softening: SofteningKind::Adaptive,
             ..GravityParams::default()
         };
         assert!(adaptive.validate(true).is_ok());
-        assert!(adaptive.validate(false).unwrap_err().contains("[hydro]"));
+        assert!(adaptive
+            .validate(false)
+            .unwrap_err()
+            .to_string()
+            .contains("[hydro]"));
         let bad = GravityParams {
             theta: 0.0,
             ..fixed.clone()
         };
-        assert!(bad.validate(false).unwrap_err().contains("gravity.theta"));
+        assert!(bad
+            .validate(false)
+            .unwrap_err()
+            .to_string()
+            .contains("gravity.theta"));
         let t: GravityParams =
             toml::from_str("opening = \"geometric\"\ntheta = 0.3\nsoftening_length = 0.1").unwrap();
         assert_eq!(t.opening_criterion(), Opening::Geometric { theta: 0.3 });
