@@ -3,7 +3,7 @@
 
 use super::*;
 use crate::math::{norm2, Vec3};
-use crate::space::{build_groups, sort_order};
+use crate::space::{build_groups, sort_order, Boundary, Open, Periodic, SimBox};
 
 fn xorshift(seed: u64) -> impl FnMut() -> f64 {
     let mut s = seed | 1;
