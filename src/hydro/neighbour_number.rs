@@ -75,7 +75,7 @@ pub fn default_n(kernel: KernelKind) -> f64 {
 
 impl NeighbourParams {
     /// The n of a run with `n_total` particles; errors name the key.
-    pub fn resolve(&self, kernel: KernelKind, n_total: u64) -> crate::Result<f64> {
+    pub fn resolve(&self, kernel: KernelKind, n_total: u64) -> Result<f64, String> {
         let n = match self.scaling {
             Scaling::Fixed => {
                 if self.n_ref.is_some() || self.n_particles_ref.is_some() {
@@ -125,8 +125,7 @@ impl NeighbourParams {
                 kernel.name(),
                 kernel.self_neighbours(),
                 floor.ceil()
-            )
-            .into());
+            ));
         }
         Ok(n)
     }
@@ -155,10 +154,7 @@ mod tests {
             n: Some(40.0),
             ..Default::default()
         };
-        let e = p
-            .resolve(KernelKind::WendlandC4, 1000)
-            .unwrap_err()
-            .to_string();
+        let e = p.resolve(KernelKind::WendlandC4, 1000).unwrap_err();
         assert!(e.contains("self-contribution"), "{e}");
         assert!(p.resolve(KernelKind::CubicSpline, 1000).is_ok());
     }

@@ -281,11 +281,7 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
         None => ic.n_particles.expect("validated"),
     };
     let kernel = s.sph.kernel;
-    let n = s
-        .sph
-        .neighbours
-        .resolve(kernel, n_particles)
-        .map_err(|e| loc(e.to_string()))?;
+    let n = s.sph.neighbours.resolve(kernel, n_particles).map_err(loc)?;
     check_n_fits(n, n_particles, ic).map_err(loc)?;
     let name = s.scene.name.clone().unwrap_or_else(|| {
         loaded
