@@ -1,5 +1,6 @@
-//! The decomposition: space-filling-curve order, the split of the key range
-//! over ranks, migration, halos, and the compact particle groups.
+//! The decomposition: the split of the key range over ranks, migration and
+//! halos. The curve keys and the compact groups it orders particles by are
+//! in `crate::space`, which the neighbour search uses too.
 //!
 //! Particles are kept sorted by their Hilbert key over the global box (ties
 //! broken by ID, so the order is canonical). Each rank owns one contiguous

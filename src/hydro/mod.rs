@@ -1,6 +1,7 @@
 //! Hydrodynamics: the density estimate with the smoothing-length solve, and
 //! the partition-of-unity pass. Pair functions here are pure: positions, H
 //! and weights in, sums out; no MPI, no allocation in the inner loops.
+//! `neighbour_number` holds `[sph.neighbours]`, the n that sets H.
 
 pub mod correction;
 pub mod density;
