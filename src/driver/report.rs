@@ -13,7 +13,7 @@ use crate::hydro::density::DensityReport;
 use crate::io::snapshot::{snapshot_path, write_snapshot_ranks, ForceRows, SnapshotMeta};
 use crate::kernel::Kernel;
 use crate::math::Vec3;
-use crate::neighbours::Boundary;
+use crate::space::Boundary;
 use crate::Result;
 use std::path::Path;
 use std::time::Instant;

@@ -19,9 +19,9 @@ use super::{blocks, Ctx, InitialState, RunOptions, State};
 use crate::comm::Comm;
 use crate::diagnostics::{DiagnosticsCsv, StageId, Timers};
 use crate::kernel::Kernel;
-use crate::neighbours::Boundary;
 use crate::particles::Particles;
 use crate::scene::RunPlan;
+use crate::space::Boundary;
 use crate::Result;
 use std::time::Instant;
 

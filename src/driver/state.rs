@@ -7,14 +7,16 @@
 use super::RunOptions;
 use crate::comm::Comm;
 use crate::diagnostics::Timers;
-use crate::domain::{Group, Halo, KeySplit};
+use crate::domain::{Halo, KeySplit};
 use crate::hydro::correction::Built;
 use crate::hydro::density::DensityReport;
 use crate::integrate::Clock;
 use crate::math::Vec3;
-use crate::neighbours::{NeighbourTree, ScatterTree, SimBox};
+use crate::neighbours::{NeighbourTree, ScatterTree};
 use crate::particles::Particles;
 use crate::scene::RunPlan;
+use crate::space::Group;
+use crate::space::SimBox;
 
 /// What a run reads and never changes.
 pub struct Ctx<'a, B> {

@@ -18,8 +18,8 @@
 
 use super::bins::TICKS;
 use crate::math::wrap_into_box;
-use crate::neighbours::SimBox;
 use crate::particles::Particles;
+use crate::space::SimBox;
 
 /// Where a run is on its time line.
 #[derive(Debug, Clone, Copy)]

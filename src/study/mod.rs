@@ -14,8 +14,8 @@ pub use interpolation::{
 use crate::comm::Comm;
 use crate::driver::{initial_particles, RunOptions, Simulation};
 use crate::kernel::{CubicSpline, KernelKind, WendlandC2, WendlandC4, WendlandC6};
-use crate::neighbours::{Open, Periodic};
 use crate::scene::RunPlan;
+use crate::space::{Open, Periodic};
 use crate::Result;
 
 /// `consph interpolate`: the accuracy of the scene's correction on its

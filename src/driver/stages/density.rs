@@ -7,13 +7,14 @@
 
 use super::Stage;
 use crate::diagnostics::StageId;
-use crate::domain::{build_groups, curve_key, Group};
 use crate::driver::state::shifted;
 use crate::driver::{Ctx, State};
 use crate::hydro::density::{first_guess_distributed, solve_density_within, DensityParams, Within};
 use crate::kernel::Kernel;
-use crate::neighbours::{Boundary, NeighbourTree, SimBox};
+use crate::neighbours::NeighbourTree;
 use crate::scene::RunPlan;
+use crate::space::{build_groups, curve_key, Group};
+use crate::space::{Boundary, SimBox};
 use crate::Result;
 use std::marker::PhantomData;
 

@@ -4,11 +4,12 @@
 
 use super::Stage;
 use crate::diagnostics::StageId;
-use crate::domain::{balanced_split, build_groups, curve_key, migrate, sort_order, Halo};
+use crate::domain::{balanced_split, migrate, Halo};
 use crate::driver::{global_bounding, Ctx, State};
 use crate::kernel::Kernel;
-use crate::neighbours::Boundary;
 use crate::particles::check_coincident;
+use crate::space::Boundary;
+use crate::space::{build_groups, curve_key, sort_order};
 use crate::Result;
 use rayon::prelude::*;
 

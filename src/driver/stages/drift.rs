@@ -11,7 +11,7 @@ use crate::driver::{Ctx, State};
 use crate::integrate::bins::TICKS;
 use crate::integrate::leapfrog::drift;
 use crate::kernel::Kernel;
-use crate::neighbours::Boundary;
+use crate::space::Boundary;
 use crate::Result;
 
 /// The drift.

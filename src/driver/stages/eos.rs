@@ -7,8 +7,8 @@ use crate::diagnostics::StageId;
 use crate::driver::{Ctx, State};
 use crate::eos::Eos;
 use crate::kernel::Kernel;
-use crate::neighbours::Boundary;
 use crate::scene::RunPlan;
+use crate::space::Boundary;
 use crate::Result;
 
 /// The scene's equation of state.

@@ -11,8 +11,8 @@ use crate::driver::{Ctx, State};
 use crate::hydro::correction::{self as c, Correction, CorrectionKind};
 use crate::hydro::force::{hydro_forces, ViscosityParams};
 use crate::kernel::Kernel;
-use crate::neighbours::Boundary;
 use crate::scene::RunPlan;
+use crate::space::Boundary;
 use crate::Result;
 use std::marker::PhantomData;
 

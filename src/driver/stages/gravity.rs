@@ -17,8 +17,8 @@ use crate::driver::{Ctx, State};
 use crate::gravity::{direct_field, tree_field, Field, Opening, SofteningKind, SolverKind};
 use crate::kernel::Kernel;
 use crate::math::norm;
-use crate::neighbours::Boundary;
 use crate::scene::{GravityPlan, RunPlan};
+use crate::space::Boundary;
 use crate::Result;
 use std::marker::PhantomData;
 

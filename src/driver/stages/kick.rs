@@ -14,8 +14,8 @@ use crate::hydro::switches::morris_monaghan_alpha;
 use crate::integrate::bins::{allowed_bin, bin_for, ticks, woken_end};
 use crate::integrate::leapfrog::{close_kick, cut_step, open_kick};
 use crate::kernel::Kernel;
-use crate::neighbours::Boundary;
 use crate::scene::RunPlan;
+use crate::space::Boundary;
 use crate::Result;
 
 /// The kicks.

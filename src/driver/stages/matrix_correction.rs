@@ -9,8 +9,8 @@ use crate::diagnostics::StageId;
 use crate::driver::{Ctx, State};
 use crate::hydro::correction::{build_corrections, Built, Correction};
 use crate::kernel::Kernel;
-use crate::neighbours::Boundary;
 use crate::scene::RunPlan;
+use crate::space::Boundary;
 use crate::Result;
 use std::marker::PhantomData;
 

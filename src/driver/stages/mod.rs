@@ -38,8 +38,8 @@ pub use shepard::{shepard_factors, shepard_m0};
 use super::{Ctx, State};
 use crate::diagnostics::StageId;
 use crate::kernel::Kernel;
-use crate::neighbours::Boundary;
 use crate::scene::RunPlan;
+use crate::space::Boundary;
 use crate::Result;
 
 /// One stage of a step: it reads the run's context and changes its state.
@@ -135,5 +135,5 @@ pub fn timed<K: Kernel, B: Boundary>(
 /// check` lists them).
 pub fn pipeline(plan: &RunPlan) -> Vec<StageId> {
     // The list does not depend on the kernel or the boundary.
-    Sequence::<crate::kernel::WendlandC4, crate::neighbours::Open>::of(plan).ids()
+    Sequence::<crate::kernel::WendlandC4, crate::space::Open>::of(plan).ids()
 }

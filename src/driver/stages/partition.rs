@@ -13,8 +13,8 @@ use crate::hydro::force::ViscosityParams;
 use crate::hydro::partition_of_unity::partition_of_unity;
 use crate::hydro::switches::balsara;
 use crate::kernel::Kernel;
-use crate::neighbours::Boundary;
 use crate::scene::RunPlan;
+use crate::space::Boundary;
 use crate::Result;
 use std::marker::PhantomData;
 

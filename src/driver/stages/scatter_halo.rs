@@ -9,8 +9,9 @@ use crate::diagnostics::StageId;
 use crate::driver::{Ctx, State};
 use crate::kernel::Kernel;
 use crate::math::Vec3;
-use crate::neighbours::{Boundary, NeighbourTree, ScatterTree};
+use crate::neighbours::{NeighbourTree, ScatterTree};
 use crate::scene::RunPlan;
+use crate::space::Boundary;
 use crate::Result;
 
 /// The scatter halo.

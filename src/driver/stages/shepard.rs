@@ -10,9 +10,9 @@ use crate::diagnostics::StageId;
 use crate::driver::{Ctx, State};
 use crate::hydro::correction::{kernel_sums, CorrectionKind};
 use crate::kernel::Kernel;
-use crate::neighbours::Boundary;
 use crate::particles::Particles;
 use crate::scene::RunPlan;
+use crate::space::Boundary;
 use crate::Result;
 use std::marker::PhantomData;
 

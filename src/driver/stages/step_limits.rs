@@ -17,8 +17,8 @@ use crate::integrate::limiter::{settled_limits, LimiterExchange};
 use crate::integrate::Stepping;
 use crate::kernel::Kernel;
 use crate::math::norm;
-use crate::neighbours::Boundary;
 use crate::scene::RunPlan;
+use crate::space::Boundary;
 use crate::Result;
 
 /// The criteria of a scene with forces.
