@@ -26,24 +26,11 @@ const MAX_LINES: usize = 600;
 /// Folders whose cycles are known and being removed (any cycle among the
 /// folder's own entries is let through). The lead empties this list; an
 /// entry whose folder has no cycle left fails the test, so that it goes.
-const KNOWN_CYCLES: &[&str] = &[
-    // the lead's: driver/… (issue 18, in progress): simulation.rs and the
-    // files it pulls in with #[path] (checkpointing, correction_stage,
-    // interpolation, relax, time_steps) use each other; dispatch.rs ↔
-    // setup.rs.
-    "src/driver",
-    // the lead's: scene/… (issue 18, in progress): plan.rs ↔ jeans.rs.
-    "src/scene",
-];
+const KNOWN_CYCLES: &[&str] = &[];
 
 /// Files known to be too long and being split; the same rules as
 /// [`KNOWN_CYCLES`].
-const KNOWN_LONG: &[&str] = &[
-    // the lead's: driver/… (issue 18, in progress)
-    "src/driver/simulation.rs",
-    // the lead's: scene/… (issue 18, in progress)
-    "src/scene/plan.rs",
-];
+const KNOWN_LONG: &[&str] = &[];
 
 /// A token of Rust source, comments dropped.
 #[derive(Debug, Clone, PartialEq)]

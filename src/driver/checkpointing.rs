@@ -13,40 +13,20 @@
 //! decomposition balances them.
 
 use super::density_marks::DensityMarks;
-use super::report::RunSummary;
-use super::simulation::{Progress, Simulation};
+use super::schedule::{Progress, Saving};
+use super::simulation::Simulation;
+use super::summary::RunSummary;
 use crate::comm::Comm;
 use crate::diagnostics::DiagnosticsCsv;
 use crate::diagnostics::StageId;
 use crate::domain::KeySplit;
 use crate::io::checkpoint::{checkpoint_path, write_checkpoint, Checkpoint, RankShare, RunState};
-use crate::io::OutputParams;
 use crate::kernel::Kernel;
 use crate::scene::RunPlan;
 use crate::signals;
 use crate::space::Boundary;
 use crate::Result;
-use std::time::{Duration, Instant};
-
-/// When checkpoints are due.
-pub(super) struct Saving {
-    every_steps: Option<u64>,
-    every: Option<Duration>,
-    last: Instant,
-}
-
-impl Saving {
-    /// The policy of `[output]`, its clock started now.
-    pub fn of(output: &OutputParams) -> Saving {
-        Saving {
-            every_steps: output.checkpoint_every_steps,
-            every: output
-                .checkpoint_every_minutes
-                .map(|m| Duration::from_secs_f64(60.0 * m)),
-            last: Instant::now(),
-        }
-    }
-}
+use std::time::Instant;
 
 impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
     /// A run restarted from checkpoint `cp` of `plan` (the particles and

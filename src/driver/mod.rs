@@ -9,10 +9,12 @@
 //! * `stages/`: one file per stage of a step, behind [`stages::Stage`];
 //! * `simulation.rs`: the run loop — initial state, blocks, steps;
 //! * `blocks.rs`: where a block of steps begins, synchronisation;
-//! * `report.rs`: diagnostics rows, snapshots, the run's summary;
+//! * `report.rs`: diagnostics rows, snapshots, the finiteness check;
+//!   `summary.rs`: what a finished run reports;
+//! * `schedule.rs`: where the run loop is, when checkpoints are due;
 //! * `checkpointing.rs`, `restart.rs`: checkpoints and the restart;
-//! * `setup.rs`, `initial_conditions.rs`, `ic_checks.rs`, `relax.rs`:
-//!   the initial particles (and their relaxation into a glass or a star);
+//! * `setup.rs`, `initial_conditions.rs`, `ic_checks.rs`: the initial
+//!   particles; `relax.rs`: their relaxation into a glass or a star;
 //! * `dispatch.rs`: the one `match` from the plan's enums to a
 //!   monomorphised simulation; `bars.rs`: progress bars;
 //!   `density_marks.rs`: the peak densities that trigger snapshots;
@@ -29,21 +31,23 @@ mod output;
 mod relax;
 mod report;
 mod restart;
+mod schedule;
 mod setup;
 mod simulation;
 pub mod stages;
 mod state;
+mod summary;
 
 pub use dispatch::run;
 pub use initial_conditions::write_initial_conditions;
 pub use output::Work;
 pub use relax::{relaxation_plan, star_relaxation_plan, RELAX_STEPS};
-pub use report::RunSummary;
 pub use restart::{restart_plan, RestartArgs};
-pub use setup::{global_bounding, initial_particles, InitialState};
+pub use setup::initial_particles;
 pub use simulation::Simulation;
-pub use stages::pipeline;
-pub use state::{Computed, CorrectionState, Ctx, Scratch, State, Traffic};
+pub use stages::{global_bounding, pipeline};
+pub use state::{Computed, CorrectionState, Ctx, InitialState, Scratch, State, Traffic};
+pub use summary::RunSummary;
 
 use std::path::PathBuf;
 

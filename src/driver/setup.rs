@@ -6,22 +6,16 @@
 //! then sends every particle to the rank that owns its key.
 
 use super::ic_checks::{check_inside_box, check_internal_energy, check_unique_ids};
+use super::stages::global_bounding;
+use super::state::InitialState;
 use crate::comm::Comm;
 use crate::io::ic::read_ic_slab;
 use crate::math::wrap_into_box;
-use crate::particles::{check_fields, Particles};
+use crate::particles::check_fields;
 use crate::problems::{generate, BoundaryKind, GasContext, Generator, Positions};
 use crate::scene::RunPlan;
-use crate::space::{extremes, SimBox};
+use crate::space::SimBox;
 use crate::Result;
-
-/// This rank's particles and the global box.
-pub struct InitialState {
-    /// This rank's slab of the particles.
-    pub parts: Particles,
-    /// The box (for open boundaries, the bounding box of all particles).
-    pub sim_box: SimBox,
-}
 
 /// Builds this rank's slab of the plan's initial particles; a failure on
 /// any rank stops all of them with one message.
@@ -55,25 +49,17 @@ pub fn initial_particles(plan: &RunPlan, comm: &Comm) -> Result<InitialState> {
         init.sim_box = global_bounding(comm, &init.parts);
     }
     match (ic.generator, ic.relax_steps) {
-        (Generator::Glass, _) => init = super::dispatch::relax_glass(plan, comm, init)?,
+        (Generator::Glass, _) => init = super::relax::relax_glass(plan, comm, init)?,
         (Generator::Sedov, _) if ic.positions == Some(Positions::Glass) => {
-            init = super::dispatch::relax_sedov_glass(plan, comm, init)?
+            init = super::relax::relax_sedov_glass(plan, comm, init)?
         }
         (Generator::Polytrope, Some(steps)) => {
             let (k, gamma) = (crate::problems::polytrope_k(plan.units.g, 1.0), 2.0);
-            init = super::dispatch::relax_star(plan, comm, init, k, gamma, steps)?;
+            init = super::relax::relax_star(plan, comm, init, k, gamma, steps)?;
         }
         _ => {}
     }
     Ok(init)
-}
-
-/// The open box around every rank's particles.
-pub fn global_bounding(comm: &Comm, parts: &Particles) -> SimBox {
-    let (lo, hi) = extremes(&parts.pos);
-    let lo = lo.map(|x| comm.min_f64(x));
-    let hi = hi.map(|x| comm.max_f64(x));
-    SimBox::around(lo, hi)
 }
 
 /// Rows N·rank/ranks up to N·(rank+1)/ranks of `n` rows.

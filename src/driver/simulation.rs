@@ -10,12 +10,13 @@
 //! (see [`Halo`](crate::domain::Halo)), so every per-particle value is the
 //! same, bit for bit, on any number of ranks and threads.
 
-use super::checkpointing::Saving;
 use super::density_marks::DensityMarks;
-use super::report::RunSummary;
+use super::schedule::{Progress, Saving};
 use super::stages::{timed, Sequence};
+use super::state::InitialState;
 use super::state::{Computed, Traffic};
-use super::{blocks, Ctx, InitialState, RunOptions, State};
+use super::summary::RunSummary;
+use super::{blocks, Ctx, RunOptions, State};
 use crate::comm::Comm;
 use crate::diagnostics::{DiagnosticsCsv, StageId, Timers};
 use crate::kernel::Kernel;
@@ -24,18 +25,6 @@ use crate::scene::RunPlan;
 use crate::space::Boundary;
 use crate::Result;
 use std::time::Instant;
-
-/// Where the run loop is: saved in a checkpoint, with the particles.
-pub(super) struct Progress {
-    /// The index of the next snapshot.
-    pub snapshot: usize,
-    /// The peak densities still watched.
-    pub marks: DensityMarks,
-    /// The current block has steps left.
-    pub in_block: bool,
-    /// Where the current block must end: the next output, or the end.
-    pub stop: f64,
-}
 
 /// A run, generic over kernel and boundary.
 pub struct Simulation<'a, K: Kernel, B: Boundary> {

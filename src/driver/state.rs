@@ -18,6 +18,14 @@ use crate::scene::RunPlan;
 use crate::space::Group;
 use crate::space::SimBox;
 
+/// This rank's particles and the global box.
+pub struct InitialState {
+    /// This rank's slab of the particles.
+    pub parts: Particles,
+    /// The box (for open boundaries, the bounding box of all particles).
+    pub sim_box: SimBox,
+}
+
 /// What a run reads and never changes.
 pub struct Ctx<'a, B> {
     /// The resolved scene.

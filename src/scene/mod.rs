@@ -6,6 +6,7 @@
 //! all deny unknown keys. A physics section that is
 //! absent is off.
 
+mod describe;
 mod errors;
 mod jeans;
 mod locate;
@@ -17,7 +18,7 @@ pub use jeans::{
 };
 pub use locate::key_line;
 pub use overrides::{apply_override, parse_override};
-pub use plan::{resolve_plan, GravityPlan, HydroPlan, RunPlan};
+pub use plan::{resolve_plan, units_from_cloud, GravityPlan, HydroPlan, RunPlan};
 
 use crate::domain::DomainParams;
 use crate::eos::EosParams;

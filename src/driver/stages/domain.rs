@@ -3,13 +3,16 @@
 //! migration; key order; the coincidence check; groups.
 
 use super::Stage;
+use crate::comm::Comm;
 use crate::diagnostics::StageId;
 use crate::domain::{balanced_split, migrate, Halo};
-use crate::driver::{global_bounding, Ctx, State};
+use crate::driver::{Ctx, State};
 use crate::kernel::Kernel;
 use crate::particles::check_coincident;
+use crate::particles::Particles;
 use crate::space::Boundary;
 use crate::space::{build_groups, curve_key, sort_order};
+use crate::space::{extremes, SimBox};
 use crate::Result;
 use rayon::prelude::*;
 
@@ -73,4 +76,12 @@ fn decompose<B>(cx: &Ctx<'_, B>, st: &mut State) -> Result<()> {
     st.halo = Halo::none(cx.comm.size(), locals.len());
     st.parts = locals;
     Ok(())
+}
+
+/// The open box around every rank's particles.
+pub fn global_bounding(comm: &Comm, parts: &Particles) -> SimBox {
+    let (lo, hi) = extremes(&parts.pos);
+    let lo = lo.map(|x| comm.min_f64(x));
+    let hi = hi.map(|x| comm.max_f64(x));
+    SimBox::around(lo, hi)
 }

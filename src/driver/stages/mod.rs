@@ -29,7 +29,7 @@ mod shepard;
 mod step_limits;
 
 pub use density::{h_max, DensityStage};
-pub use domain::DomainStage;
+pub use domain::{global_bounding, DomainStage};
 pub use drift::advance;
 pub use kick::KickStage;
 pub use partition::PartitionStage;
