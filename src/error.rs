@@ -57,6 +57,17 @@ pub enum Error {
         /// Its message.
         msg: String,
     },
+    /// A file that cannot be read, written or made:
+    /// `cannot <action> <path>: <why>`.
+    #[error("cannot {action} {}: {source}", path.display())]
+    Io {
+        /// What was tried, e.g. `create`, `read scene file`.
+        action: String,
+        /// The file or folder.
+        path: PathBuf,
+        /// Why it failed.
+        source: std::io::Error,
+    },
     /// Anything else, said in one line.
     #[error("{0}")]
     Msg(String),
@@ -92,6 +103,30 @@ impl Error {
             key: key.into(),
             value: None,
             msg: msg.into(),
+        }
+    }
+
+    /// A refused value `value` of scene key `key`: `key = value: msg`.
+    pub fn key_value(
+        key: impl Into<String>,
+        value: impl std::fmt::Display,
+        msg: impl Into<String>,
+    ) -> Self {
+        Error::Key {
+            key: key.into(),
+            value: Some(value.to_string()),
+            msg: msg.into(),
+        }
+    }
+
+    /// Makes an I/O error of `path` (for `map_err`): `cannot <action>
+    /// <path>: <why>`.
+    pub fn io(action: &str, path: &Path) -> impl FnOnce(std::io::Error) -> Self {
+        let (action, path) = (action.to_string(), path.to_path_buf());
+        move |source| Error::Io {
+            action,
+            path,
+            source,
         }
     }
 
@@ -155,6 +190,12 @@ mod tests {
             what: "non-finite masses".into(),
         };
         assert_eq!(one.to_string(), "1 particle with non-finite masses (IDs 7)");
+        let io = Error::io("create", p)(std::io::Error::other("full"));
+        assert_eq!(io.to_string(), "cannot create scene.toml: full");
+        assert_eq!(
+            Error::key_value("a.b", 1.5, "too big").to_string(),
+            "a.b = 1.5: too big"
+        );
         assert_eq!(
             Error::from("plain").in_file(p).to_string(),
             "scene.toml: plain"
