@@ -5,6 +5,7 @@ use clap::{Args, Parser, Subcommand};
 use consph::comm::Comm;
 use consph::driver::{restart_plan, run, RestartArgs, RunOptions};
 use consph::scene::{load_scene, resolve_plan};
+use consph::Result;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -84,7 +85,7 @@ struct SceneArgs {
     sets: Vec<String>,
 }
 
-fn threads_per_rank(cli: Option<usize>, comm: &Comm) -> Result<usize, String> {
+fn threads_per_rank(cli: Option<usize>, comm: &Comm) -> Result<usize> {
     if let Some(t) = cli {
         return if t >= 1 {
             Ok(t)
@@ -95,9 +96,7 @@ fn threads_per_rank(cli: Option<usize>, comm: &Comm) -> Result<usize, String> {
     if let Ok(s) = std::env::var("CONSPH_THREADS") {
         return match s.trim().parse::<usize>() {
             Ok(t) if t >= 1 => Ok(t),
-            _ => Err(format!(
-                "CONSPH_THREADS = {s:?}: expected a whole number ≥ 1"
-            )),
+            _ => Err(format!("CONSPH_THREADS = {s:?}: expected a whole number ≥ 1").into()),
         };
     }
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -121,7 +120,7 @@ fn main() -> ExitCode {
     code
 }
 
-fn execute(cli: Cli, comm: &Comm) -> Result<(), String> {
+fn execute(cli: Cli, comm: &Comm) -> Result<()> {
     let threads = threads_per_rank(cli.threads, comm)?;
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -186,7 +185,7 @@ fn execute(cli: Cli, comm: &Comm) -> Result<(), String> {
         }
         Command::Ic { scene, out } => {
             let plan = resolve_plan(load_scene(&scene.scene, &scene.sets)?)?;
-            consph::driver::write_initial_conditions(&plan, comm, &out)
+            Ok(consph::driver::write_initial_conditions(&plan, comm, &out)?)
         }
         Command::Bench(args) => consph::bench::run(&args, threads),
     }

@@ -12,19 +12,16 @@ use crate::hydro::partition_of_unity::partition_of_unity;
 use crate::kernel::{Kernel, WendlandC4};
 use crate::neighbours::{Boundary, Candidates, NeighbourTree, Open, Periodic, SimBox};
 use crate::problems::{generate, Generator, IcParams};
+use crate::Result;
 use rayon::prelude::*;
 use std::time::Instant;
 
-pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
+pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<()> {
     let generator = match args.distribution.as_str() {
         "random" => Generator::Random,
         "halton" => Generator::Halton,
         "lattice" => Generator::Lattice,
-        d => {
-            return Err(format!(
-                "--distribution {d}: expected random, halton or lattice"
-            ))
-        }
+        d => return Err(format!("--distribution {d}: expected random, halton or lattice").into()),
     };
     let ic = IcParams {
         generator,
@@ -101,7 +98,7 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
             h_max,
         };
         parts.h = first_guess(&keys, &sim_box, n, h_max);
-        let bench = |parts: &mut crate::particles::Particles| -> Result<_, String> {
+        let bench = |parts: &mut crate::particles::Particles| -> Result<_> {
             if args.open {
                 one::<WendlandC4, _>(&Open, parts, &groups, &tree, &params)
             } else {
@@ -146,7 +143,7 @@ fn one<K: Kernel, B: Boundary>(
     groups: &[crate::domain::Group],
     tree: &NeighbourTree,
     params: &DensityParams,
-) -> Result<Timing, String> {
+) -> Result<Timing> {
     let t = Instant::now();
     let rep =
         solve_density::<K, B>(bnd, parts, groups, tree, params, &()).map_err(|e| e.to_string())?;

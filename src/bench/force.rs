@@ -15,10 +15,11 @@ use crate::kernel::WendlandC4;
 use crate::neighbours::{NeighbourTree, Periodic, ScatterTree, SimBox};
 use crate::particles::Particles;
 use crate::problems::{random_positions, Rng};
+use crate::Result;
 use rayon::prelude::*;
 use std::time::Instant;
 
-pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
+pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<()> {
     let n = args.n_particles as usize;
     let pos = random_positions(n, [1.0; 3], 1);
     let mut rng = Rng::new(7);

@@ -9,6 +9,7 @@ use crate::gravity::{direct_sum, field, field_grouped, Octree, Opening};
 use crate::kernel::WendlandC4;
 use crate::math::norm;
 use crate::problems::plummer;
+use crate::Result;
 use std::time::Instant;
 
 /// Softening length (the kernel's support radius) of the benchmark, in
@@ -20,7 +21,7 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[k]
 }
 
-pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
+pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<()> {
     let n = args.n_particles.min(50_000) as usize;
     let (pos, _) = plummer(n, 1);
     let mass = vec![1.0 / n as f64; n];

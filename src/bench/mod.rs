@@ -5,6 +5,7 @@ mod density;
 mod force;
 mod gravity;
 
+use crate::Result;
 use clap::{Args, ValueEnum};
 
 /// Which loop to time.
@@ -42,7 +43,7 @@ pub struct BenchArgs {
 }
 
 /// Runs a benchmark and prints its table.
-pub fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
+pub fn run(args: &BenchArgs, threads: usize) -> Result<()> {
     match args.which {
         BenchLoop::Density => density::run(args, threads),
         BenchLoop::Force => force::run(args, threads),

@@ -4,6 +4,7 @@
 //! to the rows before it, so that it never ends in half a row (and is
 //! removed when not even the header and a row were written).
 
+use crate::{Error, Result};
 use std::fs::File;
 use std::io::{Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
@@ -19,8 +20,8 @@ pub struct DiagnosticsCsv {
 
 impl DiagnosticsCsv {
     /// Creates (truncates) the file.
-    pub fn create(path: &Path) -> Result<Self, String> {
-        let f = File::create(path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
+    pub fn create(path: &Path) -> Result<Self> {
+        let f = File::create(path).map_err(Error::io("create", path))?;
         Ok(DiagnosticsCsv {
             path: path.to_path_buf(),
             out: f,
@@ -33,7 +34,7 @@ impl DiagnosticsCsv {
     /// steps (written after the checkpoint by the run that stopped) are
     /// cut off, atomically, and rows are appended after the rest with the
     /// header's columns.
-    pub fn resume(path: &Path, step: u64) -> Result<Self, String> {
+    pub fn resume(path: &Path, step: u64) -> Result<Self> {
         let shown = path.display();
         let text = std::fs::read_to_string(path)
             .map_err(|e| format!("cannot read {shown} to resume it: {e}"))?;
@@ -44,9 +45,12 @@ impl DiagnosticsCsv {
         let mut kept = format!("{header}\n");
         for (k, line) in lines.enumerate() {
             let first = line.split(',').next().unwrap_or("");
-            let row_step: u64 = first
-                .parse()
-                .map_err(|_| format!("{shown}:{}: step {first:?} is not a whole number", k + 2))?;
+            let row_step: u64 = first.parse().map_err(|_| Error::File {
+                path: path.to_path_buf(),
+                line: Some(k + 2),
+                column: None,
+                msg: format!("step {first:?} is not a whole number"),
+            })?;
             if row_step > step {
                 break;
             }
@@ -54,7 +58,7 @@ impl DiagnosticsCsv {
             kept.push('\n');
         }
         let tmp = crate::io::atomic_path(path);
-        std::fs::write(&tmp, &kept).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
+        std::fs::write(&tmp, &kept).map_err(Error::io("write", &tmp))?;
         crate::io::commit_atomic(path)?;
         let f = std::fs::OpenOptions::new()
             .append(true)
@@ -70,7 +74,7 @@ impl DiagnosticsCsv {
 
     /// Writes a row of (column, value); the first row also writes the
     /// header. Later rows must have the same columns.
-    pub fn write_row(&mut self, row: &[(String, f64)]) -> Result<(), String> {
+    pub fn write_row(&mut self, row: &[(String, f64)]) -> Result<()> {
         let mut text = String::new();
         if self.columns.is_empty() {
             self.columns = row.iter().map(|(k, _)| k.clone()).collect();
@@ -83,7 +87,8 @@ impl DiagnosticsCsv {
                 self.path.display(),
                 got.join(","),
                 self.columns.join(",")
-            ));
+            )
+            .into());
         }
         let line: Vec<String> = row.iter().map(|(_, v)| format_value(*v)).collect();
         text += &(line.join(",") + "\n");
@@ -98,7 +103,7 @@ impl DiagnosticsCsv {
             }
             Err(e) => {
                 self.cut_back();
-                Err(format!("cannot write {}: {e}", self.path.display()))
+                Err(Error::io("write", &self.path)(e))
             }
         }
     }
@@ -154,7 +159,7 @@ mod tests {
             "step,time\n0,0\n1,5.00000000000000000e-1\n2,1\n3,1.50000000000000000e0\n4,2\n"
         );
         std::fs::write(&path, "step,time\n0,0\nx,1\n").unwrap();
-        let err = DiagnosticsCsv::resume(&path, 3).err().unwrap();
+        let err = DiagnosticsCsv::resume(&path, 3).err().unwrap().to_string();
         assert!(err.contains("diagnostics.csv:3"), "{err}");
         std::fs::remove_dir_all(&dir).unwrap();
     }

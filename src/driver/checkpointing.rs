@@ -88,7 +88,11 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         // Rank 0 writes the diagnostics; a failure there stops every rank.
         let path = opts.out_dir.join("diagnostics.csv");
         let mut csv = None;
-        comm.root_ok(|| DiagnosticsCsv::resume(&path, st.step).map(|c| csv = Some(c)))?;
+        comm.root_ok(|| {
+            DiagnosticsCsv::resume(&path, st.step)
+                .map(|c| csv = Some(c))
+                .map_err(|e| e.to_string())
+        })?;
         if opts.verbose {
             eprintln!(
                 "restarted from {} at step {}, t = {:.6e}{}",

@@ -35,7 +35,11 @@ pub fn run(
         ));
     }
     let mut made = MadeFolder::default();
-    comm.root_ok(|| prepare_output_folder(&opts.out_dir).map(|m| made = m))?;
+    comm.root_ok(|| {
+        prepare_output_folder(&opts.out_dir)
+            .map(|m| made = m)
+            .map_err(|e| e.to_string())
+    })?;
     let result = run_in_folder(plan, comm, opts, resume);
     if result.is_err() && comm.is_root() {
         made.remove_if_empty(&opts.out_dir);

@@ -27,5 +27,5 @@ pub fn write_initial_conditions(plan: &RunPlan, comm: &Comm, out: &Path) -> Resu
         // the snapshots of a run.
         force: None,
     };
-    write_snapshot_ranks(comm, out, &init.parts, &meta)
+    write_snapshot_ranks(comm, out, &init.parts, &meta).map_err(|e| e.to_string())
 }

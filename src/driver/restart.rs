@@ -30,17 +30,19 @@ pub fn restart_plan(
     let cp = read?;
     let st = &cp.state;
     let path = PathBuf::from(&st.scene_path);
-    let saved = resolve_plan(scene_from_text(
-        &path,
-        st.scene_text.clone(),
-        &st.scene_sets,
-    )?)
+    let saved = resolve_plan(
+        scene_from_text(&path, st.scene_text.clone(), &st.scene_sets).map_err(|e| e.to_string())?,
+    )
     .map_err(|e| format!("the checkpoint's scene no longer resolves: {e}"))?;
     let plan = match args.scene {
-        Some(scene) => resolve_plan(load_scene(scene, args.sets)?)?,
+        Some(scene) => load_scene(scene, args.sets)
+            .and_then(resolve_plan)
+            .map_err(|e| e.to_string())?,
         None => {
             let sets: Vec<String> = st.scene_sets.iter().chain(args.sets).cloned().collect();
-            resolve_plan(scene_from_text(&path, st.scene_text.clone(), &sets)?)?
+            scene_from_text(&path, st.scene_text.clone(), &sets)
+                .and_then(resolve_plan)
+                .map_err(|e| e.to_string())?
         }
     };
     let changed = changed_params(&saved.params, &plan.params);

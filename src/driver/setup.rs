@@ -84,7 +84,7 @@ fn build(plan: &RunPlan, rank: usize, ranks: usize) -> Result<InitialState, Stri
     let ic = &plan.loaded.scene.initial_conditions;
     let (parts, sim_box) = if ic.generator == Generator::File {
         let path = plan.ic_file.as_ref().expect("resolved IC file");
-        let f = read_ic_slab(path, rank, ranks)?;
+        let f = read_ic_slab(path, rank, ranks).map_err(|e| e.to_string())?;
         check_fields(&f.parts).map_err(|e| format!("{}: {e}", path.display()))?;
         let periodic = match ic.boundary {
             Some(b) => b == BoundaryKind::Periodic,
@@ -92,7 +92,7 @@ fn build(plan: &RunPlan, rank: usize, ranks: usize) -> Result<InitialState, Stri
         };
         let sim_box = if periodic {
             let size = match (ic.box_size, f.box_size) {
-                (Some(b), _) => b.edges()?,
+                (Some(b), _) => b.edges().map_err(|e| e.to_string())?,
                 (None, Some(b)) => b,
                 (None, None) => {
                     return Err(format!(
@@ -118,7 +118,7 @@ fn build(plan: &RunPlan, rank: usize, ranks: usize) -> Result<InitialState, Stri
             kernel: plan.loaded.scene.sph.kernel,
             g_const: plan.units.g,
         };
-        let (p, b) = generate(ic, plan.n_particles, &gas)?;
+        let (p, b) = generate(ic, plan.n_particles, &gas).map_err(|e| e.to_string())?;
         check_fields(&p)?;
         let mut p = p.select(&slab(p.len(), rank, ranks));
         // A generator's own set, wrapped where it reaches past an edge (the

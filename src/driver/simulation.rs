@@ -546,7 +546,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
                         .and_then(|c| csv.insert(c).write_row(&row)),
                 };
                 // Only rank 0 writes; a failure there stops every rank.
-                self.comm.all_ok(r)?;
+                self.comm.all_ok(r.map_err(|e| e.to_string()))?;
             } else {
                 self.comm.all_ok(Ok(()))?;
             }
@@ -728,7 +728,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
                     correction_used: used.as_deref(),
                 }),
         };
-        write_snapshot_ranks(self.comm, path, &self.particles(), &meta)
+        write_snapshot_ranks(self.comm, path, &self.particles(), &meta).map_err(|e| e.to_string())
     }
 
     /// The rows of `output.force_fields` that the particles do not hold,

@@ -1,6 +1,7 @@
 //! `[eos]` of a scene.
 
 use super::Eos;
+use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 /// The kind of equation of state.
@@ -66,21 +67,27 @@ impl Default for EosParams {
 
 impl EosParams {
     /// Checks the values and resolves the equation of state.
-    pub fn resolve(&self) -> Result<Eos, String> {
-        let positive = |key: &str, v: Option<f64>| -> Result<f64, String> {
+    pub fn resolve(&self) -> Result<Eos> {
+        let positive = |key: &str, v: Option<f64>| -> Result<f64> {
             match v {
                 Some(x) if x.is_finite() && x > 0.0 => Ok(x),
-                Some(x) => Err(format!("eos.{key} = {x}: must be a positive number")),
+                Some(x) => Err(Error::key_value(
+                    format!("eos.{key}"),
+                    x,
+                    "must be a positive number",
+                )),
                 None => Err(format!(
                     "eos.{key} is required for eos.kind = \"{}\"",
                     self.kind_name()
-                )),
+                )
+                .into()),
             }
         };
         if !(self.gamma.is_finite() && self.gamma > 1.0) {
-            return Err(format!(
-                "eos.gamma = {}: must be a number > 1 (5/3 for a monatomic gas)",
-                self.gamma
+            return Err(Error::key_value(
+                "eos.gamma",
+                self.gamma,
+                "must be a number > 1 (5/3 for a monatomic gas)",
             ));
         }
         Ok(match self.kind {
@@ -107,8 +114,10 @@ impl EosParams {
                     }
                 };
                 if !(t[0] < t[1] && t[1] < t[2]) {
-                    return Err(format!(
-                        "eos.thresholds = {t:?}: must increase (ρ1 < ρ2 < ρ3)"
+                    return Err(Error::key_value(
+                        "eos.thresholds",
+                        format!("{t:?}"),
+                        "must increase (ρ1 < ρ2 < ρ3)",
                     ));
                 }
                 piecewise(c0, t)

@@ -124,13 +124,15 @@ fn missing_keys_are_named() {
         ..EosParams::default()
     }
     .resolve()
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("eos.rho_crit"), "{e}");
     let e = EosParams {
         gamma: 1.0,
         ..EosParams::default()
     }
     .resolve()
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("eos.gamma"), "{e}");
 }

@@ -4,6 +4,7 @@
 use crate::hydro::correction::{CorrectionKind, CorrectionParams};
 use crate::kernel::KernelKind;
 use crate::neighbours::NeighbourParams;
+use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 /// `[sph]` of a scene.
@@ -89,38 +90,44 @@ impl SphParams {
     }
 
     /// Checks the values that do not depend on the particles.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<()> {
         if let Some(k) = self.correction_max_condition {
             if !(k >= 1.0 && k.is_finite()) {
-                return Err(format!(
-                    "sph.correction_max_condition = {k}: must be a finite number ≥ 1 \
-                     (κ₁ of any matrix is at least 1)"
+                return Err(Error::key_value(
+                    "sph.correction_max_condition",
+                    k,
+                    "must be a finite number ≥ 1 \
+                     (κ₁ of any matrix is at least 1)",
                 ));
             }
         }
         if !(1..=1000).contains(&self.shepard_iterations) {
-            return Err(format!(
-                "sph.shepard_iterations = {}: must lie in [1, 1000]",
-                self.shepard_iterations
+            return Err(Error::key_value(
+                "sph.shepard_iterations",
+                self.shepard_iterations,
+                "must lie in [1, 1000]",
             ));
         }
         if !(self.shepard_tolerance > 0.0 && self.shepard_tolerance <= 0.1) {
-            return Err(format!(
-                "sph.shepard_tolerance = {}: must lie in (0, 0.1]",
-                self.shepard_tolerance
+            return Err(Error::key_value(
+                "sph.shepard_tolerance",
+                self.shepard_tolerance,
+                "must lie in (0, 0.1]",
             ));
         }
         if !(self.h_tolerance >= 1e-12 && self.h_tolerance <= 0.1) {
-            return Err(format!(
-                "sph.h_tolerance = {}: must lie in [1e-12, 0.1] (n_eff is only known to \
+            return Err(Error::key_value(
+                "sph.h_tolerance",
+                self.h_tolerance,
+                "must lie in [1e-12, 0.1] (n_eff is only known to \
                  rounding, ~1e-13, and a looser tolerance is no solve at all)",
-                self.h_tolerance
             ));
         }
         if !(1..=4096).contains(&self.group_size) {
-            return Err(format!(
-                "sph.group_size = {}: must lie in [1, 4096]",
-                self.group_size
+            return Err(Error::key_value(
+                "sph.group_size",
+                self.group_size,
+                "must lie in [1, 4096]",
             ));
         }
         Ok(())

@@ -1,5 +1,6 @@
 //! `[time]` of a scene.
 
+use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 /// `[time]`.
@@ -80,42 +81,49 @@ impl Default for TimeParams {
 
 impl TimeParams {
     /// Checks the values; `forces` when a force fixes the step.
-    pub fn validate(&self, forces: bool) -> Result<(), String> {
+    pub fn validate(&self, forces: bool) -> Result<()> {
         if !(self.courant.is_finite() && self.courant > 0.0 && self.courant <= 1.0) {
-            return Err(format!(
-                "time.courant = {}: must lie in (0, 1] (0.15 is the default)",
-                self.courant
+            return Err(Error::key_value(
+                "time.courant",
+                self.courant,
+                "must lie in (0, 1] (0.15 is the default)",
             ));
         }
         if !(self.limiter_factor.is_finite() && self.limiter_factor >= 2.0) {
-            return Err(format!(
-                "time.limiter_factor = {}: must be at least 2 (a step at most this many \
+            return Err(Error::key_value(
+                "time.limiter_factor",
+                self.limiter_factor,
+                "must be at least 2 (a step at most this many \
                  times a neighbour's; 4 is the default)",
-                self.limiter_factor
             ));
         }
         if let Some(d) = self.stop_density_g_cm3 {
             if !(d.is_finite() && d > 0.0) {
                 return Err(format!(
                     "time.stop_density_g_cm3 = {d}: must be a positive density (g/cm³)"
-                ));
+                )
+                .into());
             }
         }
         if !(self.end.is_finite() && self.end >= 0.0) {
-            return Err(format!(
-                "time.end = {}: must be a finite time ≥ 0 (code units)",
-                self.end
+            return Err(Error::key_value(
+                "time.end",
+                self.end,
+                "must be a finite time ≥ 0 (code units)",
             ));
         }
         match self.max_dt {
-            Some(dt) if !(dt.is_finite() && dt > 0.0) => Err(format!(
-                "time.max_dt = {dt}: must be a positive time (code units)"
+            Some(dt) if !(dt.is_finite() && dt > 0.0) => Err(Error::key_value(
+                "time.max_dt",
+                dt,
+                "must be a positive time (code units)",
             )),
             None if self.end > 0.0 && !forces => Err(format!(
                 "time.end = {} needs time.max_dt: without forces there is no time-step \
                  criterion, and every step is max_dt",
                 self.end
-            )),
+            )
+            .into()),
             _ => Ok(()),
         }
     }

@@ -2,6 +2,7 @@
 //! rename, so that a reader (or a crash) never sees a half-written file and
 //! an old file is replaced only by a complete new one.
 
+use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 
 /// The temporary name under which `target` is written.
@@ -18,11 +19,11 @@ pub fn atomic_path(target: &Path) -> PathBuf {
 /// file system that reports a full disk only when the data is written out,
 /// as NFS or a delayed allocation can, fails here instead of leaving a
 /// short file). The folder is synced after the rename, where it can be.
-pub fn commit_atomic(target: &Path) -> Result<(), String> {
+pub fn commit_atomic(target: &Path) -> Result<()> {
     let tmp = atomic_path(target);
     let fail = |e: std::io::Error| {
         let _ = std::fs::remove_file(&tmp);
-        format!("cannot write {}: {e}", target.display())
+        Error::io("write", target)(e)
     };
     std::fs::File::open(&tmp)
         .and_then(|f| f.sync_all())

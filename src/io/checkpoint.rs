@@ -133,13 +133,15 @@ pub fn write_checkpoint(
         what: "checkpoint",
         fault_site: "checkpoint_write",
     };
-    turns.write(
-        comm,
-        path,
-        parts.len(),
-        |tmp, total| create_layout(tmp, total, &state),
-        |tmp, offset| write_rows(tmp, offset, parts, share),
-    )
+    turns
+        .write(
+            comm,
+            path,
+            parts.len(),
+            |tmp, total| create_layout(tmp, total, &state),
+            |tmp, offset| write_rows(tmp, offset, parts, share),
+        )
+        .map_err(|e| e.to_string())
 }
 
 /// Rows per checksummed chunk of the particle datasets (1024 records are

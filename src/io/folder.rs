@@ -3,6 +3,7 @@
 //! fails with nothing written into it, so that a refused run leaves no
 //! folder behind.
 
+use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 
 /// What [`prepare_output_folder`] made.
@@ -15,13 +16,14 @@ pub struct MadeFolder {
 /// Makes `dir` (with any missing parents) and checks that a file can be
 /// created in it. As root, permissions are no obstacle, but a read-only
 /// mount, a full disk or a path through a regular file are.
-pub fn prepare_output_folder(dir: &Path) -> Result<MadeFolder, String> {
+pub fn prepare_output_folder(dir: &Path) -> Result<MadeFolder> {
     let shown = dir.display();
     if dir.exists() && !dir.is_dir() {
         return Err(format!(
             "output folder {shown} is a file, not a folder: give --out a folder (new or \
              existing)"
-        ));
+        )
+        .into());
     }
     let outermost = dir
         .ancestors()
@@ -31,7 +33,7 @@ pub fn prepare_output_folder(dir: &Path) -> Result<MadeFolder, String> {
     let made = MadeFolder { outermost };
     std::fs::create_dir_all(dir).map_err(|e| {
         made.remove_if_empty(dir);
-        format!("cannot create output folder {shown}: {e}")
+        Error::io("create output folder", dir)(e)
     })?;
     let probe = dir.join(".consph-write-test");
     std::fs::write(&probe, b"")
@@ -39,7 +41,7 @@ pub fn prepare_output_folder(dir: &Path) -> Result<MadeFolder, String> {
         .map_err(|e| {
             let _ = std::fs::remove_file(&probe);
             made.remove_if_empty(dir);
-            format!("cannot write in output folder {shown}: {e}")
+            Error::io("write in output folder", dir)(e)
         })?;
     Ok(made)
 }
@@ -86,9 +88,12 @@ mod tests {
         let file = base.join("file");
         std::fs::write(&file, "x").unwrap();
         let err = prepare_output_folder(&file.join("out")).unwrap_err();
-        assert!(err.starts_with("cannot create output folder"), "{err}");
+        assert!(
+            err.to_string().starts_with("cannot create output folder"),
+            "{err}"
+        );
         let err = prepare_output_folder(&file).unwrap_err();
-        assert!(err.contains("is a file"), "{err}");
+        assert!(err.to_string().contains("is a file"), "{err}");
         std::fs::remove_dir_all(&base).unwrap();
     }
 }

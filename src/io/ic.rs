@@ -9,6 +9,7 @@
 use super::{read_attr_f64s, read_attr_string};
 use crate::math::Vec3;
 use crate::particles::Particles;
+use crate::{Error, Result};
 use hdf5::File;
 use ndarray::s;
 use std::path::Path;
@@ -24,44 +25,45 @@ pub struct IcFile {
 }
 
 /// Reads a whole IC file; errors name the file and the dataset at fault.
-pub fn read_ic(path: &Path) -> Result<IcFile, String> {
+pub fn read_ic(path: &Path) -> Result<IcFile> {
     read_ic_slab(path, 0, 1)
 }
 
 /// Reads slab `rank` of `ranks` of an IC file: rows N·rank/ranks up to
 /// N·(rank+1)/ranks of every dataset, so that each rank reads only its
 /// share. Particles without `ParticleIDs` are numbered by row from 1.
-pub fn read_ic_slab(path: &Path, rank: usize, ranks: usize) -> Result<IcFile, String> {
+pub fn read_ic_slab(path: &Path, rank: usize, ranks: usize) -> Result<IcFile> {
     let shown = path.display();
     if !path.exists() {
-        return Err(format!("initial conditions file {shown} does not exist"));
+        return Err(format!("initial conditions file {shown} does not exist").into());
     }
     let f = File::open(path).map_err(|e| format!("cannot open {shown} as HDF5: {e}"))?;
     let g = f
         .group("PartType0")
-        .map_err(|_| format!("{shown}: no group /PartType0 (gas particles)"))?;
+        .map_err(|_| Error::file(path, "no group /PartType0 (gas particles)"))?;
     let coords = g
         .dataset("Coordinates")
-        .map_err(|_| format!("{shown}: no dataset /PartType0/Coordinates"))?;
+        .map_err(|_| Error::file(path, "no dataset /PartType0/Coordinates"))?;
     let shape = coords.shape();
     if shape.len() != 2 || shape[1] != 3 {
-        return Err(format!(
-            "{shown}: /PartType0/Coordinates has shape {shape:?}, expected N × 3"
+        return Err(Error::file(
+            path,
+            format!("/PartType0/Coordinates has shape {shape:?}, expected N × 3"),
         ));
     }
     let n = shape[0];
     if n == 0 {
-        return Err(no_particles(path));
+        return Err(no_particles(path).into());
     }
     let rows = n * rank / ranks..n * (rank + 1) / ranks;
     // Reads rows `rows` of an N or N × `per` dataset, checking its shape.
-    let read_f64 = |name: &str, per: usize| -> Result<Option<Vec<f64>>, String> {
+    let read_f64 = |name: &str, per: usize| -> Result<Option<Vec<f64>>> {
         if !g.link_exists(name) {
             return Ok(None);
         }
         let ds = g
             .dataset(name)
-            .map_err(|e| format!("{shown}: {name}: {e}"))?;
+            .map_err(|e| Error::file(path, format!("{name}: {e}")))?;
         let shape = ds.shape();
         let ok = match per {
             1 => shape == [n] || shape == [n, 1],
@@ -75,10 +77,15 @@ pub fn read_ic_slab(path: &Path, rank: usize, ranks: usize) -> Result<IcFile, St
             };
             return Err(format!(
                 "{shown}: /PartType0/{name} has shape {shape:?}, expected {want} for N = {n}"
-            ));
+            )
+            .into());
         }
-        let bad =
-            |e: hdf5::Error| format!("{shown}: cannot read /PartType0/{name} as numbers: {e}");
+        let bad = |e: hdf5::Error| {
+            Error::file(
+                path,
+                format!("cannot read /PartType0/{name} as numbers: {e}"),
+            )
+        };
         let v = if shape.len() == 2 {
             ds.read_slice_2d::<f64, _>(s![rows.clone(), ..])
                 .map_err(bad)?
@@ -110,7 +117,8 @@ pub fn read_ic_slab(path: &Path, rank: usize, ranks: usize) -> Result<IcFile, St
                     return Err(format!(
                         "{shown}: no /PartType0/Masses and no positive Header/MassTable[0]: \
                          give the masses (N values) or the one mass of every gas particle"
-                    ))
+                    )
+                    .into())
                 }
             }
         }
@@ -119,15 +127,21 @@ pub fn read_ic_slab(path: &Path, rank: usize, ranks: usize) -> Result<IcFile, St
     let id = if g.link_exists("ParticleIDs") {
         let ds = g
             .dataset("ParticleIDs")
-            .map_err(|e| format!("{shown}: cannot read /PartType0/ParticleIDs: {e}"))?;
+            .map_err(|e| Error::file(path, format!("cannot read /PartType0/ParticleIDs: {e}")))?;
         if ds.shape() != [n] {
             return Err(format!(
                 "{shown}: /PartType0/ParticleIDs has shape {:?}, expected [{n}]",
                 ds.shape()
-            ));
+            )
+            .into());
         }
         ds.read_slice_1d::<u64, _>(rows.clone())
-            .map_err(|e| format!("{shown}: cannot read /PartType0/ParticleIDs as integers: {e}"))?
+            .map_err(|e| {
+                Error::file(
+                    path,
+                    format!("cannot read /PartType0/ParticleIDs as integers: {e}"),
+                )
+            })?
             .to_vec()
     } else {
         (rows.start as u64 + 1..=rows.end as u64).collect()
@@ -172,18 +186,19 @@ fn no_particles(path: &Path) -> String {
 
 /// The number of gas particles in an IC file, from the shape of
 /// `/PartType0/Coordinates`, without reading the data.
-pub fn count_particles(path: &Path) -> Result<u64, String> {
+pub fn count_particles(path: &Path) -> Result<u64> {
     let shown = path.display();
     let f = File::open(path).map_err(|e| format!("cannot open {shown} as HDF5: {e}"))?;
     let shape = f
         .dataset("PartType0/Coordinates")
-        .map_err(|_| format!("{shown}: no dataset /PartType0/Coordinates"))?
+        .map_err(|_| Error::file(path, "no dataset /PartType0/Coordinates"))?
         .shape();
     match shape.as_slice() {
-        [0, 3] => Err(no_particles(path)),
+        [0, 3] => Err(no_particles(path).into()),
         [n, 3] => Ok(*n as u64),
-        _ => Err(format!(
-            "{shown}: /PartType0/Coordinates has shape {shape:?}, expected N × 3"
+        _ => Err(Error::file(
+            path,
+            format!("/PartType0/Coordinates has shape {shape:?}, expected N × 3"),
         )),
     }
 }

@@ -1,5 +1,6 @@
 //! `[output]` of a scene.
 
+use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 /// `[output]`.
@@ -65,7 +66,7 @@ impl Default for OutputParams {
 
 impl OutputParams {
     /// Checks the values.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<()> {
         if self.diagnostics_every == 0 {
             return Err("output.diagnostics_every = 0: must be ≥ 1 (steps)".into());
         }
@@ -77,7 +78,8 @@ impl OutputParams {
             return Err(format!(
                 "output.snapshot_densities_g_cm3 contains {d}: densities must be positive \
                  (g/cm³)"
-            ));
+            )
+            .into());
         }
         if let Some(t) = self
             .snapshot_times
@@ -87,7 +89,8 @@ impl OutputParams {
             return Err(format!(
                 "output.snapshot_times contains {t}: times must be positive (the first \
                  snapshot, at the start, is always written)"
-            ));
+            )
+            .into());
         }
         if self.snapshot_times.windows(2).any(|w| w[1] <= w[0]) {
             let mut sorted = self.snapshot_times.clone();
@@ -99,22 +102,27 @@ impl OutputParams {
                  (e.g. [{}])",
                 list(&self.snapshot_times),
                 list(&sorted)
-            ));
+            )
+            .into());
         }
         if self.checkpoint_every_steps == Some(0) {
             return Err("output.checkpoint_every_steps = 0: must be ≥ 1 (steps)".into());
         }
         if let Some(m) = self.checkpoint_every_minutes {
             if !(m.is_finite() && m > 0.0) {
-                return Err(format!(
-                    "output.checkpoint_every_minutes = {m}: must be a positive number of minutes"
+                return Err(Error::key_value(
+                    "output.checkpoint_every_minutes",
+                    m,
+                    "must be a positive number of minutes",
                 ));
             }
         }
         if let Some(dt) = self.snapshot_every {
             if !(dt.is_finite() && dt > 0.0) {
-                return Err(format!(
-                    "output.snapshot_every = {dt}: must be a positive time"
+                return Err(Error::key_value(
+                    "output.snapshot_every",
+                    dt,
+                    "must be a positive time",
                 ));
             }
         }

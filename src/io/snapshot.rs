@@ -10,6 +10,7 @@ use crate::math::Vec3;
 use crate::neighbours::SimBox;
 use crate::particles::Particles;
 use crate::units::Units;
+use crate::Result;
 use hdf5::{File, Group, Location};
 use ndarray::{s, Array2};
 use std::path::Path;
@@ -51,7 +52,7 @@ pub fn snapshot_path(dir: &Path, index: usize) -> std::path::PathBuf {
 }
 
 /// Writes `parts` to `path` atomically (one process holds every particle).
-pub fn write_snapshot(path: &Path, parts: &Particles, meta: &SnapshotMeta) -> Result<(), String> {
+pub fn write_snapshot(path: &Path, parts: &Particles, meta: &SnapshotMeta) -> Result<()> {
     let tmp = atomic_path(path);
     let result = create_snapshot(&tmp, parts.len() as u64, meta)
         .and_then(|()| write_rows(&tmp, 0, parts, meta))
@@ -73,7 +74,7 @@ pub fn write_snapshot(path: &Path, parts: &Particles, meta: &SnapshotMeta) -> Re
         Ok(()) => commit_atomic(path),
         Err(e) => {
             discard_atomic(path);
-            Err(e)
+            Err(e.into())
         }
     }
 }
@@ -87,7 +88,7 @@ pub fn write_snapshot_ranks(
     path: &Path,
     parts: &Particles,
     meta: &SnapshotMeta,
-) -> Result<(), String> {
+) -> Result<()> {
     if comm.size() == 1 {
         return write_snapshot(path, parts, meta);
     }

@@ -5,6 +5,7 @@
 
 use super::{atomic_path, commit_atomic, discard_atomic};
 use crate::comm::Comm;
+use crate::Result;
 use std::path::Path;
 
 /// How a file is laid out and filled.
@@ -28,7 +29,7 @@ impl Turns<'_> {
         n_local: usize,
         create: impl FnOnce(&Path, u64) -> hdf5::Result<()>,
         rows: impl FnOnce(&Path, usize) -> hdf5::Result<()>,
-    ) -> Result<(), String> {
+    ) -> Result<()> {
         let counts: Vec<u64> = comm
             .all_gather_u64(&[n_local as u64])
             .iter()
@@ -70,10 +71,10 @@ impl Turns<'_> {
         }
         if comm.is_root() {
             match &status {
-                Ok(()) => status = commit_atomic(path),
+                Ok(()) => status = commit_atomic(path).map_err(|e| e.to_string()),
                 Err(_) => discard_atomic(path),
             }
         }
-        comm.all_ok(status)
+        Ok(comm.all_ok(status)?)
     }
 }

@@ -52,6 +52,7 @@ use super::IcParams;
 use crate::eos::Eos;
 use crate::math::Vec3;
 use crate::units::{Units, UnitsParams};
+use crate::{Error, Result};
 use std::f64::consts::PI;
 
 /// Default cloud mass, g (1 M_sun as Burkert & Bodenheimer 1993 write it).
@@ -184,7 +185,7 @@ pub fn cos_2phi(x: Vec3) -> f64 {
 
 /// Refuses an `n_particles` the point-symmetric pairs cannot make: odd,
 /// or fewer than 2.
-pub fn check_pair_count(n: usize) -> Result<(), String> {
+pub fn check_pair_count(n: usize) -> Result<()> {
     if n >= 2 && n.is_multiple_of(2) {
         return Ok(());
     }
@@ -193,16 +194,20 @@ pub fn check_pair_count(n: usize) -> Result<(), String> {
     } else {
         format!("use {} or {}", n - 1, n + 1)
     };
-    Err(format!(
-        "initial_conditions.n_particles = {n}: generator = \"boss_bodenheimer\" places \
+    Err(Error::key_value(
+        "initial_conditions.n_particles",
+        n,
+        format!(
+            "generator = \"boss_bodenheimer\" places \
          point-symmetric pairs (x and −x), so n_particles must be even and at least 2; \
          {hint}"
+        ),
     ))
 }
 
 /// The `n` particles of the cloud (`n` even), seeded, as described in the
 /// module docs.
-pub fn boss_bodenheimer(n: usize, seed: u64, cloud: &Cloud) -> Result<CloudParticles, String> {
+pub fn boss_bodenheimer(n: usize, seed: u64, cloud: &Cloud) -> Result<CloudParticles> {
     check_pair_count(n)?;
     let neg = |v: Vec3| [-v[0], -v[1], -v[2]];
     let mut pos = Vec::with_capacity(n);
@@ -300,13 +305,15 @@ mod tests {
         for n in [0, 1, 4001] {
             let err = boss_bodenheimer(n, 1, &c).unwrap_err();
             assert!(
-                err.starts_with(&format!("initial_conditions.n_particles = {n}"))
-                    && err.contains("even"),
+                err.to_string()
+                    .starts_with(&format!("initial_conditions.n_particles = {n}"))
+                    && err.to_string().contains("even"),
                 "{err}"
             );
         }
         assert!(boss_bodenheimer(4001, 1, &c)
             .unwrap_err()
+            .to_string()
             .contains("use 4000 or 4002"));
     }
 

@@ -49,6 +49,7 @@ use crate::kernel::{CubicSpline, KernelKind, WendlandC2, WendlandC4, WendlandC6}
 use crate::math::Vec3;
 use crate::neighbours::SimBox;
 use crate::particles::Particles;
+use crate::Result;
 
 /// What generators of gas need from the rest of the scene.
 #[derive(Debug, Clone, Copy)]
@@ -64,7 +65,7 @@ pub struct GasContext {
 }
 
 /// Particles of a generator in its box; `n` particles, seeded.
-pub fn generate(ic: &IcParams, n: u64, gas: &GasContext) -> Result<(Particles, SimBox), String> {
+pub fn generate(ic: &IcParams, n: u64, gas: &GasContext) -> Result<(Particles, SimBox)> {
     if ic.generator == Generator::BossBodenheimer {
         // The run plan resolves the cloud into the scene's units; without a
         // plan, the cloud's own units (M = R = 1, G = 1).

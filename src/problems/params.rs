@@ -3,6 +3,7 @@
 use super::boss_bodenheimer::{check_pair_count, Cloud, CloudCgs};
 use crate::math::Vec3;
 use crate::units::Units;
+use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 /// The IC generator.
@@ -113,7 +114,7 @@ impl Default for BoxSize {
 
 impl BoxSize {
     /// The three edges; each must be positive and finite.
-    pub fn edges(self) -> Result<Vec3, String> {
+    pub fn edges(self) -> Result<Vec3> {
         let e = match self {
             BoxSize::Cube(l) => [l; 3],
             BoxSize::Edges(e) => e,
@@ -121,8 +122,10 @@ impl BoxSize {
         if e.iter().all(|&l| l.is_finite() && l > 0.0) {
             Ok(e)
         } else {
-            Err(format!(
-                "initial_conditions.box_size = {e:?}: edges must be positive finite numbers"
+            Err(Error::key_value(
+                "initial_conditions.box_size",
+                format!("{e:?}"),
+                "edges must be positive finite numbers",
             ))
         }
     }
@@ -256,7 +259,7 @@ impl IcParams {
     }
 
     /// Checks the values a generator needs.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<()> {
         if self.generator == Generator::File {
             if self.file.is_none() {
                 return Err("initial_conditions.generator = \"file\" needs \
@@ -280,34 +283,39 @@ impl IcParams {
             return Err(format!(
                 "initial_conditions.boundary = \"periodic\": generator = \"{g}\" makes an \
                  isolated sphere; use boundary = \"open\" (the default for {g})"
-            ));
+            )
+            .into());
         }
         match self.n_particles {
             None => {
                 return Err(format!(
                     "initial_conditions.n_particles is required by generator = \"{}\"",
                     serde_plain(self.generator)
-                ))
+                )
+                .into())
             }
             Some(0) => return Err("initial_conditions.n_particles = 0: need at least one".into()),
             Some(n) if n > u32::MAX as u64 => {
-                return Err(format!(
-                    "initial_conditions.n_particles = {n}: at most {} per run",
-                    u32::MAX
+                return Err(Error::key_value(
+                    "initial_conditions.n_particles",
+                    n,
+                    format!("at most {} per run", u32::MAX),
                 ))
             }
             _ => {}
         }
         if !(self.density.is_finite() && self.density > 0.0) {
-            return Err(format!(
-                "initial_conditions.density = {}: must be positive and finite",
-                self.density
+            return Err(Error::key_value(
+                "initial_conditions.density",
+                self.density,
+                "must be positive and finite",
             ));
         }
         if !(self.internal_energy.is_finite() && self.internal_energy >= 0.0) {
-            return Err(format!(
-                "initial_conditions.internal_energy = {}: must be ≥ 0 and finite",
-                self.internal_energy
+            return Err(Error::key_value(
+                "initial_conditions.internal_energy",
+                self.internal_energy,
+                "must be ≥ 0 and finite",
             ));
         }
         self.box_size.unwrap_or_default().edges()?;
@@ -380,9 +388,11 @@ impl IcParams {
             }
             Generator::BossBodenheimer => {
                 check_pair_count(self.n_particles.expect("checked above") as usize)?;
-                let bad = |key: &str, x: f64, what: &str| -> Result<(), String> {
-                    Err(format!(
-                        "initial_conditions.{key} = {x}: {what} (generator = \"boss_bodenheimer\")"
+                let bad = |key: &str, x: f64, what: &str| -> Result<()> {
+                    Err(Error::key_value(
+                        format!("initial_conditions.{key}"),
+                        x,
+                        format!("{what} (generator = \"boss_bodenheimer\")"),
                     ))
                 };
                 for (key, v) in [
@@ -453,7 +463,8 @@ impl IcParams {
                 return Err(format!(
                     "initial_conditions.{key} is only read with generator = \"{}\"{also}",
                     serde_plain(mine)
-                ));
+                )
+                .into());
             }
         }
         Ok(())
@@ -514,9 +525,12 @@ mod tests {
             .validate()
             .unwrap_err();
             assert!(
-                err.starts_with("initial_conditions.boundary = \"periodic\"")
-                    && err.contains(&format!("generator = \"{g}\" makes an isolated sphere"))
-                    && err.contains("boundary = \"open\""),
+                err.to_string()
+                    .starts_with("initial_conditions.boundary = \"periodic\"")
+                    && err
+                        .to_string()
+                        .contains(&format!("generator = \"{g}\" makes an isolated sphere"))
+                    && err.to_string().contains("boundary = \"open\""),
                 "{err}"
             );
         }
@@ -528,14 +542,16 @@ mod tests {
             .validate()
             .unwrap_err();
         assert!(
-            err.contains("only read with generator = \"sedov\""),
+            err.to_string()
+                .contains("only read with generator = \"sedov\""),
             "{err}"
         );
         let err = ic("generator = \"evrard\"\nn_particles = 100\nrelax_steps = 5")
             .validate()
             .unwrap_err();
         assert!(
-            err.contains("only read with generator = \"glass\""),
+            err.to_string()
+                .contains("only read with generator = \"glass\""),
             "{err}"
         );
         let err = ic("generator = \"polytrope\"\nn_particles = 100\n\
@@ -543,12 +559,14 @@ mod tests {
         .validate()
         .unwrap_err();
         assert!(
-            err.contains("only read with generator = \"shock_tube\""),
+            err.to_string()
+                .contains("only read with generator = \"shock_tube\""),
             "{err}"
         );
         let err = ic("generator = \"polytrope\"").validate().unwrap_err();
         assert!(
-            err.contains("n_particles is required by generator = \"polytrope\""),
+            err.to_string()
+                .contains("n_particles is required by generator = \"polytrope\""),
             "{err}"
         );
     }
@@ -568,22 +586,24 @@ mod tests {
             .unwrap();
         let err = sedov("relax_steps = 50").validate().unwrap_err();
         assert!(
-            err.contains("only read with positions = \"glass\""),
+            err.to_string()
+                .contains("only read with positions = \"glass\""),
             "{err}"
         );
         let err = sedov("positions = \"glass\"\nrelax_steps = 0")
             .validate()
             .unwrap_err();
-        assert!(err.contains("[1, 100000]"), "{err}");
+        assert!(err.to_string().contains("[1, 100000]"), "{err}");
         let err = sedov("positions = \"glass\"\nboundary = \"open\"")
             .validate()
             .unwrap_err();
-        assert!(err.contains("periodic box"), "{err}");
+        assert!(err.to_string().contains("periodic box"), "{err}");
         let err = ic("generator = \"lattice\"\nn_particles = 8\npositions = \"glass\"")
             .validate()
             .unwrap_err();
         assert!(
-            err.contains("only read with generator = \"sedov\""),
+            err.to_string()
+                .contains("only read with generator = \"sedov\""),
             "{err}"
         );
     }
@@ -615,7 +635,8 @@ mod tests {
         ] {
             let err = bb(extra).validate().unwrap_err();
             assert!(
-                err.starts_with(&format!("initial_conditions.{key}")),
+                err.to_string()
+                    .starts_with(&format!("initial_conditions.{key}")),
                 "{extra}: {err}"
             );
         }
@@ -623,9 +644,10 @@ mod tests {
             .validate()
             .unwrap_err();
         assert!(
-            err.starts_with("initial_conditions.n_particles = 101")
-                && err.contains("must be even")
-                && err.contains("use 100 or 102"),
+            err.to_string()
+                .starts_with("initial_conditions.n_particles = 101")
+                && err.to_string().contains("must be even")
+                && err.to_string().contains("use 100 or 102"),
             "{err}"
         );
         for key in [
@@ -640,7 +662,7 @@ mod tests {
             .validate()
             .unwrap_err();
             assert!(
-                err.contains(&format!(
+                err.to_string().contains(&format!(
                     "{key} is only read with generator = \"boss_bodenheimer\""
                 )),
                 "{err}"

@@ -7,6 +7,7 @@
 use super::params::TubeState;
 use crate::math::Vec3;
 use crate::particles::Particles;
+use crate::{Error, Result};
 
 /// Lattice counts (left, right) per dimension for `cells` left cells per
 /// unit length in a box `size`: the right spacing is the left one times
@@ -30,7 +31,7 @@ pub fn shock_tube(
     left: &TubeState,
     right: &TubeState,
     gamma: f64,
-) -> Result<Particles, String> {
+) -> Result<Particles> {
     // Lattice pairs whose particle numbers carry the density ratio to 0.1 %
     // with equal masses.
     let half_volume = 0.5 * size[0] * size[1] * size[2];
@@ -49,13 +50,17 @@ pub fn shock_tube(
         let mut near: Vec<u64> = fits.map(|c| total(&c)).collect();
         near.sort_by_key(|&m| m.abs_diff(n));
         near.dedup();
-        return Err(format!(
-            "initial_conditions.n_particles = {n}: two lattices of equal-mass particles \
+        return Err(Error::key_value(
+            "initial_conditions.n_particles",
+            n,
+            format!(
+                "two lattices of equal-mass particles \
              that carry the density ratio {} in this box hold N = {} particles (nearest; \
              also {}); use one of those",
-            left.density / right.density,
-            near.first().copied().unwrap_or(0),
-            near.get(1).copied().unwrap_or(0)
+                left.density / right.density,
+                near.first().copied().unwrap_or(0),
+                near.get(1).copied().unwrap_or(0)
+            ),
         ));
     };
     let half = 0.5 * size[0];
@@ -115,6 +120,6 @@ mod tests {
         assert!((rho_right - 0.125).abs() < 1e-12);
         assert!((p.u[0] - 1.5).abs() < 1e-12 && (p.u[p.len() - 1] - 1.2).abs() < 1e-12);
         let e = shock_tube(100_000, size, &l, &r, 5.0 / 3.0).unwrap_err();
-        assert!(e.contains("N = 104976"), "{e}");
+        assert!(e.to_string().contains("N = 104976"), "{e}");
     }
 }

@@ -1,6 +1,7 @@
 //! Scene errors as one line: TOML parse and type errors with the file's
 //! line and column, and NaN values, which no key accepts.
 
+use crate::Error;
 use std::path::Path;
 
 /// What a NaN value is told.
@@ -9,7 +10,7 @@ pub const NAN: &str = "NaN is not a value any key accepts; give a number";
 /// `path:line:column: message` for an error of the TOML parser or of the
 /// scene's schema (the line and column where the parser knows them), the
 /// message's own lines joined into one.
-pub fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> String {
+pub fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> Error {
     let msg = one_line(e.message());
     match e.span() {
         Some(span) => {
@@ -19,9 +20,9 @@ pub fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> String {
             let key = super::locate::key_at_line(text, line)
                 .filter(|k| !msg.contains(&format!("`{}`", k.rsplit('.').next().unwrap_or(k))))
                 .map_or(String::new(), |k| format!("{k}: "));
-            format!("{}:{line}:{column}: {key}{msg}", path.display())
+            Error::at(path, line, column, format!("{key}{msg}"))
         }
-        None => format!("{}: {msg}", path.display()),
+        None => Error::file(path, msg),
     }
 }
 

@@ -28,6 +28,7 @@ use crate::integrate::TimeParams;
 use crate::io::OutputParams;
 use crate::problems::IcParams;
 use crate::units::UnitsParams;
+use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -99,46 +100,50 @@ impl LoadedScene {
     /// `--set` that gave it (the last one that sets the key or a section
     /// holding it), else the file and, when the key is written in it, its
     /// line.
-    pub fn at(&self, key: &str, msg: &str) -> String {
+    pub fn at(&self, key: &str, msg: &str) -> Error {
         let from_set = self.sets.iter().rev().find(|s| {
             let k = s.split_once('=').map_or(s.as_str(), |(k, _)| k).trim();
             key == k || key.starts_with(&format!("{k}."))
         });
         if let Some(s) = from_set {
-            return format!("{}: --set {s}: {msg}", self.path.display());
+            return Error::file(&self.path, format!("--set {s}: {msg}"));
         }
-        match key_line(&self.text, key) {
-            Some(line) => format!("{}:{line}: {msg}", self.path.display()),
-            None => format!("{}: {msg}", self.path.display()),
+        Error::File {
+            path: self.path.clone(),
+            line: key_line(&self.text, key),
+            column: None,
+            msg: msg.to_string(),
         }
     }
 }
 
 /// Reads a scene file and applies `--set key=value` overrides. Errors name
 /// the file, the line where the parser knows it, and what is accepted.
-pub fn load_scene(path: &Path, sets: &[String]) -> Result<LoadedScene, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read scene file {}: {e}", path.display()))?;
+pub fn load_scene(path: &Path, sets: &[String]) -> Result<LoadedScene> {
+    let text = std::fs::read_to_string(path).map_err(Error::io("read scene file", path))?;
     scene_from_text(path, text, sets)
 }
 
 /// A scene from its text (read from `path`, or kept in a checkpoint), with
 /// `--set` overrides. Every error is one line: a TOML error with the
 /// file's line and column, a bad override with its `--set`.
-pub fn scene_from_text(path: &Path, text: String, sets: &[String]) -> Result<LoadedScene, String> {
-    let shown = path.display();
+pub fn scene_from_text(path: &Path, text: String, sets: &[String]) -> Result<LoadedScene> {
     let file: toml::Table =
         toml::from_str(&text).map_err(|e| errors::toml_error(path, &text, &e))?;
     if let Some(key) = errors::nan_key(&file, "") {
-        let at = key_line(&text, &key).map_or(String::new(), |l| format!(":{l}"));
-        return Err(format!("{shown}{at}: {key} = nan: {}", errors::NAN));
+        return Err(Error::File {
+            path: path.to_path_buf(),
+            line: key_line(&text, &key),
+            column: None,
+            msg: format!("{key} = nan: {}", errors::NAN),
+        });
     }
     let mut table = file.clone();
     let mut stages = vec![];
     for s in sets {
         let (key, value) = parse_override(s)?;
         if errors::nan_key(&value, &key).is_some() {
-            return Err(format!("{shown}: --set {s}: {}", errors::NAN));
+            return Err(Error::file(path, format!("--set {s}: {}", errors::NAN)));
         }
         apply_override(&mut table, &key, value).map_err(|e| format!("--set {s}: {e}"))?;
         stages.push(table.clone());
@@ -161,10 +166,13 @@ pub fn scene_from_text(path: &Path, text: String, sets: &[String]) -> Result<Loa
                     .is_err_and(|e| e.message() == msg)
             });
             let what = errors::one_line(&e.to_string());
-            return Err(match culprit {
-                Some((_, s)) => format!("{shown}: --set {s}: {what}"),
-                None => format!("{shown}: {what}"),
-            });
+            return Err(Error::file(
+                path,
+                match culprit {
+                    Some((_, s)) => format!("--set {s}: {what}"),
+                    None => what,
+                },
+            ));
         }
     };
     Ok(LoadedScene {

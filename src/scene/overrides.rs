@@ -2,18 +2,17 @@
 //! plain string when it is not valid TOML (`--set
 //! initial_conditions.generator=halton` works unquoted).
 
+use crate::Result;
 use toml::Value;
 
 /// Splits `key=value` and parses the value.
-pub fn parse_override(s: &str) -> Result<(String, Value), String> {
+pub fn parse_override(s: &str) -> Result<(String, Value)> {
     let (key, raw) = s
         .split_once('=')
         .ok_or_else(|| format!("--set {s}: expected section.key=value"))?;
     let key = key.trim();
     if key.is_empty() || key.split('.').any(|p| p.is_empty()) {
-        return Err(format!(
-            "--set {s}: `{key}` is not a dotted key like sph.neighbours.n"
-        ));
+        return Err(format!("--set {s}: `{key}` is not a dotted key like sph.neighbours.n").into());
     }
     let raw = raw.trim();
     let value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
@@ -24,7 +23,7 @@ pub fn parse_override(s: &str) -> Result<(String, Value), String> {
 }
 
 /// Sets a dotted key in a table, creating intermediate tables.
-pub fn apply_override(table: &mut toml::Table, key: &str, value: Value) -> Result<(), String> {
+pub fn apply_override(table: &mut toml::Table, key: &str, value: Value) -> Result<()> {
     let parts: Vec<&str> = key.split('.').collect();
     let (last, path) = parts.split_last().expect("non-empty key");
     let mut t = table;
@@ -34,7 +33,7 @@ pub fn apply_override(table: &mut toml::Table, key: &str, value: Value) -> Resul
             .or_insert_with(|| Value::Table(toml::Table::new()));
         t = match entry {
             Value::Table(inner) => inner,
-            _ => return Err(format!("`{p}` in {key} is a value, not a section")),
+            _ => return Err(format!("`{p}` in {key} is a value, not a section").into()),
         };
     }
     t.insert(last.to_string(), value);

@@ -11,6 +11,7 @@ use crate::io::{flatten_params, ParamValue};
 use crate::neighbours::SimBox;
 use crate::problems::{CloudCgs, Generator};
 use crate::units::{Units, UnitsParams};
+use crate::{Error, Result};
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -172,12 +173,18 @@ impl RunPlan {
 }
 
 /// Locates a message that starts with a dotted key.
-fn located(loaded: &LoadedScene, msg: String) -> String {
-    let key = msg.split([' ', ':']).next().unwrap_or("");
-    if key.contains('.') {
-        loaded.at(key, &msg)
-    } else {
-        format!("{}: {msg}", loaded.path.display())
+fn located(loaded: &LoadedScene, e: Error) -> Error {
+    match e {
+        Error::Key { ref key, .. } => loaded.at(key, &e.to_string()),
+        Error::Msg(msg) => {
+            let key = msg.split([' ', ':']).next().unwrap_or("");
+            if key.contains('.') {
+                loaded.at(key, &msg)
+            } else {
+                Error::file(&loaded.path, msg)
+            }
+        }
+        e => e,
     }
 }
 
@@ -190,9 +197,9 @@ pub fn units_from_cloud(scene: &super::Scene) -> bool {
 }
 
 /// Validates a loaded scene and resolves every choice.
-pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
+pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan> {
     let s = &loaded.scene;
-    let loc = |m: String| located(&loaded, m);
+    let loc = |e: Error| located(&loaded, e);
     let units = if units_from_cloud(s) {
         s.initial_conditions.validate().map_err(loc)?;
         CloudCgs::of(&s.initial_conditions).units().resolve()
@@ -203,7 +210,7 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
     s.initial_conditions.validate().map_err(loc)?;
     s.sph.validate().map_err(loc)?;
     s.output.validate().map_err(loc)?;
-    s.domain.validate().map_err(loc)?;
+    s.domain.validate().map_err(|e| loc(e.into()))?;
     let hydro = match &s.hydro {
         Some(_) => {
             let eos = s.eos.clone().unwrap_or_default().resolve().map_err(loc)?;
@@ -226,9 +233,9 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
                 ("viscosity", s.viscosity.is_some()),
             ] {
                 if set {
-                    return Err(format!(
-                        "{}: [{key}] is only read with hydrodynamics; add a [hydro] section",
-                        loaded.path.display()
+                    return Err(Error::file(
+                        &loaded.path,
+                        format!("[{key}] is only read with hydrodynamics; add a [hydro] section"),
                     ));
                 }
             }
@@ -237,7 +244,7 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
     };
     let gravity = match &s.gravity {
         Some(g) => {
-            g.validate(hydro.is_some()).map_err(loc)?;
+            g.validate(hydro.is_some()).map_err(|e| loc(e.into()))?;
             let ic = &s.initial_conditions;
             if ic.generator != Generator::File && ic.periodic() {
                 return Err(loc(
@@ -245,7 +252,8 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
                      summation, which consph does not have); use an open box \
                      (initial_conditions.boundary = \"open\") or drop [gravity]"
                         .into(),
-                ));
+                )
+                .into());
             }
             Some(GravityPlan {
                 params: g.clone(),
@@ -272,7 +280,8 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
                          particles; drop the key or make it match \
                          (--set initial_conditions.n_particles={in_file})",
                         f.display()
-                    )))
+                    )
+                    .into()))
                 }
                 _ => in_file,
             }
@@ -280,7 +289,11 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
         None => ic.n_particles.expect("validated"),
     };
     let kernel = s.sph.kernel;
-    let n = s.sph.neighbours.resolve(kernel, n_particles).map_err(loc)?;
+    let n = s
+        .sph
+        .neighbours
+        .resolve(kernel, n_particles)
+        .map_err(|e| loc(e.into()))?;
     check_n_fits(n, n_particles, ic).map_err(loc)?;
     let name = s.scene.name.clone().unwrap_or_else(|| {
         loaded
@@ -360,11 +373,15 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
 /// Refuses neighbour numbers the particles cannot supply: more than N in
 /// an open box, or more than a ball of radius L/2 holds on average in a
 /// periodic one (the minimum image must be unique).
-fn check_n_fits(n: f64, n_total: u64, ic: &crate::problems::IcParams) -> Result<(), String> {
+fn check_n_fits(n: f64, n_total: u64, ic: &crate::problems::IcParams) -> Result<()> {
     if n >= n_total as f64 {
-        return Err(format!(
-            "sph.neighbours.n = {n}: the run has only N = {n_total} particles; n must be \
-             well below N (use more particles or fewer neighbours)"
+        return Err(Error::key_value(
+            "sph.neighbours.n",
+            n,
+            format!(
+                "the run has only N = {n_total} particles; n must be well below N (use more \
+                 particles or fewer neighbours)"
+            ),
         ));
     }
     if ic.periodic() && ic.generator != Generator::File {
@@ -377,11 +394,15 @@ fn check_n_fits(n: f64, n_total: u64, ic: &crate::problems::IcParams) -> Result<
         let half = 0.5 * b.min_edge();
         let n_fit = 4.0 * PI / 3.0 * half.powi(3) / b.volume() * n_total as f64;
         if n > n_fit {
-            return Err(format!(
-                "sph.neighbours.n = {n}: in this periodic box a kernel can reach at most half \
-                 the smallest edge, which holds about {n_fit:.0} of the N = {n_total} \
-                 particles; use n ≤ {:.0} or more particles",
-                n_fit.floor()
+            return Err(Error::key_value(
+                "sph.neighbours.n",
+                n,
+                format!(
+                    "in this periodic box a kernel can reach at most half the smallest edge, \
+                     which holds about {n_fit:.0} of the N = {n_total} particles; use n ≤ {:.0} \
+                     or more particles",
+                    n_fit.floor()
+                ),
             ));
         }
     }
@@ -390,7 +411,7 @@ fn check_n_fits(n: f64, n_total: u64, ic: &crate::problems::IcParams) -> Result<
 
 /// An IC path: as given when it exists (relative to the current folder),
 /// else beside the scene file.
-fn find_ic_file(file: &str, scene_path: &Path) -> Result<PathBuf, String> {
+fn find_ic_file(file: &str, scene_path: &Path) -> Result<PathBuf> {
     let p = PathBuf::from(file);
     if p.exists() || p.is_absolute() {
         return Ok(p);
@@ -399,10 +420,13 @@ fn find_ic_file(file: &str, scene_path: &Path) -> Result<PathBuf, String> {
     if beside.exists() {
         return Ok(beside);
     }
-    Err(format!(
-        "initial_conditions.file = \"{file}\": no such file (looked in the current folder \
-         and at {})",
-        beside.display()
+    Err(Error::key_value(
+        "initial_conditions.file",
+        format!("\"{file}\""),
+        format!(
+            "no such file (looked in the current folder and at {})",
+            beside.display()
+        ),
     ))
 }
 

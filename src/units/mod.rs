@@ -6,6 +6,7 @@
 //! cgs too) or as `length_cm`, `mass_g` and `time_s`. When exactly two of the
 //! three are given, the third is chosen so that G = 1 in code units.
 
+use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 /// Newton's constant in cgs (CODATA 2018), cm³ g⁻¹ s⁻².
@@ -79,14 +80,16 @@ impl Units {
 
 impl UnitsParams {
     /// Resolves the unit system; the error names the key at fault.
-    pub fn resolve(&self) -> Result<Units, String> {
+    pub fn resolve(&self) -> Result<Units> {
         let given = [self.length_cm, self.mass_g, self.time_s];
         let n_given = given.iter().filter(|x| x.is_some()).count();
         for (key, v) in ["length_cm", "mass_g", "time_s"].iter().zip(given) {
             if let Some(v) = v {
                 if !(v.is_finite() && v > 0.0) {
-                    return Err(format!(
-                        "units.{key} = {v}: a unit must be a positive finite number"
+                    return Err(Error::key_value(
+                        format!("units.{key}"),
+                        v,
+                        "a unit must be a positive finite number",
                     ));
                 }
             }
@@ -177,7 +180,11 @@ mod tests {
             mass_g: Some(1.0),
             ..Default::default()
         };
-        assert!(p.resolve().unwrap_err().contains("units.length_cm"));
+        assert!(p
+            .resolve()
+            .unwrap_err()
+            .to_string()
+            .contains("units.length_cm"));
         let p = UnitsParams {
             length_cm: Some(1.0),
             ..Default::default()

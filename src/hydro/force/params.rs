@@ -1,5 +1,6 @@
 //! `[viscosity]` of a scene: artificial viscosity and conductivity.
 
+use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 /// How α evolves.
@@ -76,12 +77,16 @@ impl Default for ViscosityParams {
 
 impl ViscosityParams {
     /// Checks the values.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<()> {
         let check = |key: &str, v: f64, lo: f64, hi: f64| {
             if v.is_finite() && v >= lo && v <= hi {
                 Ok(())
             } else {
-                Err(format!("viscosity.{key} = {v}: must lie in [{lo}, {hi}]"))
+                Err(Error::key_value(
+                    format!("viscosity.{key}"),
+                    v,
+                    format!("must lie in [{lo}, {hi}]"),
+                ))
             }
         };
         check("alpha", self.alpha, 0.0, 10.0)?;
