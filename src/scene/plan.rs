@@ -252,8 +252,7 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan> {
                      summation, which consph does not have); use an open box \
                      (initial_conditions.boundary = \"open\") or drop [gravity]"
                         .into(),
-                )
-                .into());
+                ));
             }
             Some(GravityPlan {
                 params: g.clone(),
