@@ -13,19 +13,16 @@ use crate::neighbours::{Candidates, NeighbourTree};
 use crate::problems::{generate, Generator, IcParams};
 use crate::space::{build_groups, sort_order};
 use crate::space::{Boundary, Open, Periodic, SimBox};
+use crate::Result;
 use rayon::prelude::*;
 use std::time::Instant;
 
-pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
+pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<()> {
     let generator = match args.distribution.as_str() {
         "random" => Generator::Random,
         "halton" => Generator::Halton,
         "lattice" => Generator::Lattice,
-        d => {
-            return Err(format!(
-                "--distribution {d}: expected random, halton or lattice"
-            ))
-        }
+        d => return Err(format!("--distribution {d}: expected random, halton or lattice").into()),
     };
     let ic = IcParams {
         generator,
@@ -102,7 +99,7 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
             h_max,
         };
         parts.h = first_guess(&keys, &sim_box, n, h_max);
-        let bench = |parts: &mut crate::particles::Particles| -> Result<_, String> {
+        let bench = |parts: &mut crate::particles::Particles| -> Result<_> {
             if args.open {
                 one::<WendlandC4, _>(&Open, parts, &groups, &tree, &params)
             } else {
@@ -147,7 +144,7 @@ fn one<K: Kernel, B: Boundary>(
     groups: &[crate::space::Group],
     tree: &NeighbourTree,
     params: &DensityParams,
-) -> Result<Timing, String> {
+) -> Result<Timing> {
     let t = Instant::now();
     let rep =
         solve_density::<K, B>(bnd, parts, groups, tree, params, &()).map_err(|e| e.to_string())?;

@@ -16,10 +16,11 @@ use crate::particles::Particles;
 use crate::problems::{random_positions, Rng};
 use crate::space::{build_groups, sort_order};
 use crate::space::{Periodic, SimBox};
+use crate::Result;
 use rayon::prelude::*;
 use std::time::Instant;
 
-pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<(), String> {
+pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<()> {
     let n = args.n_particles as usize;
     let pos = random_positions(n, [1.0; 3], 1);
     let mut rng = Rng::new(7);

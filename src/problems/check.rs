@@ -4,6 +4,7 @@
 use super::boss_bodenheimer::{check_pair_count, CloudCgs};
 use super::params::{serde_plain, BoundaryKind, Generator, IcParams, Positions};
 use crate::units::Units;
+use crate::Result;
 
 impl IcParams {
     /// The total mass of the generated particles in code units of `units`,
@@ -30,7 +31,7 @@ impl IcParams {
     }
 
     /// Checks the values a generator needs.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<()> {
         if self.generator == Generator::File {
             if self.file.is_none() {
                 return Err("initial_conditions.generator = \"file\" needs \
@@ -54,21 +55,24 @@ impl IcParams {
             return Err(format!(
                 "initial_conditions.boundary = \"periodic\": generator = \"{g}\" makes an \
                  isolated sphere; use boundary = \"open\" (the default for {g})"
-            ));
+            )
+            .into());
         }
         match self.n_particles {
             None => {
                 return Err(format!(
                     "initial_conditions.n_particles is required by generator = \"{}\"",
                     serde_plain(self.generator)
-                ))
+                )
+                .into())
             }
             Some(0) => return Err("initial_conditions.n_particles = 0: need at least one".into()),
             Some(n) if n > u32::MAX as u64 => {
                 return Err(format!(
                     "initial_conditions.n_particles = {n}: at most {} per run",
                     u32::MAX
-                ))
+                )
+                .into())
             }
             _ => {}
         }
@@ -76,23 +80,26 @@ impl IcParams {
             return Err(format!(
                 "initial_conditions.density = {}: must be positive and finite",
                 self.density
-            ));
+            )
+            .into());
         }
         if !(self.internal_energy.is_finite() && self.internal_energy >= 0.0) {
             return Err(format!(
                 "initial_conditions.internal_energy = {}: must be ≥ 0 and finite",
                 self.internal_energy
-            ));
+            )
+            .into());
         }
         self.box_size.unwrap_or_default().edges()?;
-        let need = |ok: bool, key: &str, what: &str| {
+        let need = |ok: bool, key: &str, what: &str| -> Result<()> {
             if ok {
                 Ok(())
             } else {
                 Err(format!(
                     "initial_conditions.{key}: {what} (generator = \"{}\")",
                     serde_plain(self.generator)
-                ))
+                )
+                .into())
             }
         };
         let positive = |x: f64| x.is_finite() && x > 0.0;
@@ -154,10 +161,11 @@ impl IcParams {
             }
             Generator::BossBodenheimer => {
                 check_pair_count(self.n_particles.expect("checked above") as usize)?;
-                let bad = |key: &str, x: f64, what: &str| -> Result<(), String> {
+                let bad = |key: &str, x: f64, what: &str| -> Result<()> {
                     Err(format!(
                         "initial_conditions.{key} = {x}: {what} (generator = \"boss_bodenheimer\")"
-                    ))
+                    )
+                    .into())
                 };
                 for (key, v) in [
                     ("cloud_mass_g", self.cloud_mass_g),
@@ -227,7 +235,8 @@ impl IcParams {
                 return Err(format!(
                     "initial_conditions.{key} is only read with generator = \"{}\"{also}",
                     serde_plain(mine)
-                ));
+                )
+                .into());
             }
         }
         Ok(())

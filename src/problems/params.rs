@@ -5,6 +5,7 @@ use super::boss_bodenheimer::{
     Cloud, CloudCgs, BB_AMPLITUDE, BB_ANGULAR_VELOCITY, BB_MASS_G, BB_RADIUS_CM,
 };
 use crate::math::Vec3;
+use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 /// The IC generator.
@@ -115,7 +116,7 @@ impl Default for BoxSize {
 
 impl BoxSize {
     /// The three edges; each must be positive and finite.
-    pub fn edges(self) -> Result<Vec3, String> {
+    pub fn edges(self) -> Result<Vec3> {
         let e = match self {
             BoxSize::Cube(l) => [l; 3],
             BoxSize::Edges(e) => e,
@@ -123,8 +124,10 @@ impl BoxSize {
         if e.iter().all(|&l| l.is_finite() && l > 0.0) {
             Ok(e)
         } else {
-            Err(format!(
-                "initial_conditions.box_size = {e:?}: edges must be positive finite numbers"
+            Err(Error::key_value(
+                "initial_conditions.box_size",
+                format!("{e:?}"),
+                "edges must be positive finite numbers",
             ))
         }
     }

@@ -10,6 +10,7 @@ use crate::io::{flatten_params, ParamValue};
 use crate::problems::{CloudCgs, Generator};
 use crate::space::SimBox;
 use crate::units::{Units, UnitsParams};
+use crate::{Error, Result};
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
@@ -89,12 +90,18 @@ impl RunPlan {
 }
 
 /// Locates a message that starts with a dotted key.
-fn located(loaded: &LoadedScene, msg: String) -> String {
-    let key = msg.split([' ', ':']).next().unwrap_or("");
-    if key.contains('.') {
-        loaded.at(key, &msg)
-    } else {
-        format!("{}: {msg}", loaded.path.display())
+fn located(loaded: &LoadedScene, e: Error) -> Error {
+    match e {
+        Error::Key { ref key, .. } => loaded.at(key, &e.to_string()),
+        Error::Msg(msg) => {
+            let key = msg.split([' ', ':']).next().unwrap_or("");
+            if key.contains('.') {
+                loaded.at(key, &msg)
+            } else {
+                Error::file(&loaded.path, msg)
+            }
+        }
+        e => e,
     }
 }
 
@@ -107,9 +114,9 @@ pub fn units_from_cloud(scene: &super::Scene) -> bool {
 }
 
 /// Validates a loaded scene and resolves every choice.
-pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
+pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan> {
     let s = &loaded.scene;
-    let loc = |m: String| located(&loaded, m);
+    let loc = |e: Error| located(&loaded, e);
     let units = if units_from_cloud(s) {
         s.initial_conditions.validate().map_err(loc)?;
         CloudCgs::of(&s.initial_conditions).units().resolve()
@@ -120,7 +127,7 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
     s.initial_conditions.validate().map_err(loc)?;
     s.sph.validate().map_err(loc)?;
     s.output.validate().map_err(loc)?;
-    s.domain.validate().map_err(|e| loc(e.to_string()))?;
+    s.domain.validate().map_err(|e| loc(e.into()))?;
     let hydro = match &s.hydro {
         Some(_) => {
             let eos = s.eos.clone().unwrap_or_default().resolve().map_err(loc)?;
@@ -143,9 +150,9 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
                 ("viscosity", s.viscosity.is_some()),
             ] {
                 if set {
-                    return Err(format!(
-                        "{}: [{key}] is only read with hydrodynamics; add a [hydro] section",
-                        loaded.path.display()
+                    return Err(Error::file(
+                        &loaded.path,
+                        format!("[{key}] is only read with hydrodynamics; add a [hydro] section"),
                     ));
                 }
             }
@@ -154,8 +161,7 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
     };
     let gravity = match &s.gravity {
         Some(g) => {
-            g.validate(hydro.is_some())
-                .map_err(|e| loc(e.to_string()))?;
+            g.validate(hydro.is_some()).map_err(|e| loc(e.into()))?;
             let ic = &s.initial_conditions;
             if ic.generator != Generator::File && ic.periodic() {
                 return Err(loc(
@@ -190,7 +196,8 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
                          particles; drop the key or make it match \
                          (--set initial_conditions.n_particles={in_file})",
                         f.display()
-                    )))
+                    )
+                    .into()))
                 }
                 _ => in_file,
             }
@@ -198,7 +205,11 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
         None => ic.n_particles.expect("validated"),
     };
     let kernel = s.sph.kernel;
-    let n = s.sph.neighbours.resolve(kernel, n_particles).map_err(loc)?;
+    let n = s
+        .sph
+        .neighbours
+        .resolve(kernel, n_particles)
+        .map_err(|e| loc(e.into()))?;
     check_n_fits(n, n_particles, ic).map_err(loc)?;
     let name = s.scene.name.clone().unwrap_or_else(|| {
         loaded
@@ -245,11 +256,15 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan, String> {
 /// Refuses neighbour numbers the particles cannot supply: more than N in
 /// an open box, or more than a ball of radius L/2 holds on average in a
 /// periodic one (the minimum image must be unique).
-fn check_n_fits(n: f64, n_total: u64, ic: &crate::problems::IcParams) -> Result<(), String> {
+fn check_n_fits(n: f64, n_total: u64, ic: &crate::problems::IcParams) -> Result<()> {
     if n >= n_total as f64 {
-        return Err(format!(
-            "sph.neighbours.n = {n}: the run has only N = {n_total} particles; n must be \
-             well below N (use more particles or fewer neighbours)"
+        return Err(Error::key_value(
+            "sph.neighbours.n",
+            n,
+            format!(
+                "the run has only N = {n_total} particles; n must be well below N (use more \
+                 particles or fewer neighbours)"
+            ),
         ));
     }
     if ic.periodic() && ic.generator != Generator::File {
@@ -262,11 +277,15 @@ fn check_n_fits(n: f64, n_total: u64, ic: &crate::problems::IcParams) -> Result<
         let half = 0.5 * b.min_edge();
         let n_fit = 4.0 * PI / 3.0 * half.powi(3) / b.volume() * n_total as f64;
         if n > n_fit {
-            return Err(format!(
-                "sph.neighbours.n = {n}: in this periodic box a kernel can reach at most half \
-                 the smallest edge, which holds about {n_fit:.0} of the N = {n_total} \
-                 particles; use n ≤ {:.0} or more particles",
-                n_fit.floor()
+            return Err(Error::key_value(
+                "sph.neighbours.n",
+                n,
+                format!(
+                    "in this periodic box a kernel can reach at most half the smallest edge, \
+                     which holds about {n_fit:.0} of the N = {n_total} particles; use n ≤ {:.0} \
+                     or more particles",
+                    n_fit.floor()
+                ),
             ));
         }
     }
@@ -275,7 +294,7 @@ fn check_n_fits(n: f64, n_total: u64, ic: &crate::problems::IcParams) -> Result<
 
 /// An IC path: as given when it exists (relative to the current folder),
 /// else beside the scene file.
-fn find_ic_file(file: &str, scene_path: &Path) -> Result<PathBuf, String> {
+fn find_ic_file(file: &str, scene_path: &Path) -> Result<PathBuf> {
     let p = PathBuf::from(file);
     if p.exists() || p.is_absolute() {
         return Ok(p);
@@ -284,9 +303,12 @@ fn find_ic_file(file: &str, scene_path: &Path) -> Result<PathBuf, String> {
     if beside.exists() {
         return Ok(beside);
     }
-    Err(format!(
-        "initial_conditions.file = \"{file}\": no such file (looked in the current folder \
-         and at {})",
-        beside.display()
+    Err(Error::key_value(
+        "initial_conditions.file",
+        format!("\"{file}\""),
+        format!(
+            "no such file (looked in the current folder and at {})",
+            beside.display()
+        ),
     ))
 }
