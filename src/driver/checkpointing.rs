@@ -201,7 +201,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             block_work: self.block_work,
             viscous_heat: self.viscous_heat,
         };
-        write_checkpoint(self.comm, &path, &state, &parts, &share)?;
+        write_checkpoint(self.comm, &path, &state, &parts, &share).map_err(|e| e.to_string())?;
         self.timers.add("io", t.elapsed().as_secs_f64());
         if self.opts.verbose {
             eprintln!("wrote {} (step {})", path.display(), self.step);

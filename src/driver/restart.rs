@@ -26,6 +26,7 @@ pub fn restart_plan(
     args: &RestartArgs,
 ) -> Result<(RunPlan, Checkpoint), String> {
     let read = read_checkpoint(&checkpoint_path(dir), comm.rank(), comm.size());
+    let read = read.map_err(|e| e.to_string());
     comm.all_ok(read.as_ref().map(|_| ()).map_err(Clone::clone))?;
     let cp = read?;
     let st = &cp.state;

@@ -3,12 +3,16 @@
 //! one HDF5 file written atomically (a crash while writing leaves the
 //! previous checkpoint).
 //!
-//! Layout (format 2; format 1 kept m du/dt of viscosity in a column of
-//! its own, now a particle field of the records):
-//! - `/Particles/Records`: N × `RECORD_WORDS` u64, every field of every
+//! Layout (format 3; format 2 had records of every field of every family,
+//! [`RECORD_WORDS`] words, and format 1 kept m du/dt of viscosity in a
+//! column of its own):
+//! - `/Particles/Records`: N × `/State/RecordWords` u64, every field of
+//!   the run's families (`/State/Families`, the bits of
+//!   [`Families::bits`]; `/State/FamilyNames` says them) of every
 //!   particle bit for bit, as migration packs them
-//!   ([`Particles::pack_record`]), rows in global key order (rank 0's
-//!   particles first, each rank's in its store order);
+//!   ([`Particles::pack_record`], in the order of the declaration in
+//!   `particles/mod.rs`), rows in global key order (rank 0's particles
+//!   first, each rank's in its store order);
 //! - `/Particles/TimeStepTarget`: N f64, each particle's allowed step;
 //!   both chunked with a Fletcher-32 checksum per chunk, checked by HDF5
 //!   on every read, so that damaged rows are refused;
@@ -27,9 +31,10 @@ use super::attrs::{array, scalar, string};
 use super::snapshot::create_file;
 use super::turns::Turns;
 use crate::comm::Comm;
+use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::neighbours::SimBox;
-use crate::particles::{Particles, RECORD_WORDS};
+use crate::particles::{Families, Particles, RECORD_WORDS};
 use hdf5::{File, Group};
 use ndarray::{s, Array2};
 use std::path::{Path, PathBuf};
@@ -39,8 +44,11 @@ pub fn checkpoint_path(dir: &Path) -> PathBuf {
     dir.join("checkpoint").join("checkpoint.h5")
 }
 
+/// The checkpoint format this consph writes and reads.
+pub const FORMAT_VERSION: u32 = 3;
+
 /// What `/State/Format` says; a file with another is refused.
-const FORMAT: &str = "consph checkpoint 2";
+const FORMAT: &str = "consph checkpoint 3";
 
 /// Where a run is, besides its particles.
 #[derive(Debug, Clone, PartialEq)]
@@ -121,7 +129,7 @@ pub fn write_checkpoint(
     state: &RunState,
     parts: &Particles,
     share: &RankShare,
-) -> Result<(), String> {
+) -> Result<()> {
     let gathered = |x: u64| comm.all_gather_u64(&[x]).iter().map(|c| c[0]).collect();
     let state = RunState {
         counts: gathered(parts.len() as u64),
@@ -133,36 +141,40 @@ pub fn write_checkpoint(
         what: "checkpoint",
         fault_site: "checkpoint_write",
     };
-    turns.write(
-        comm,
-        path,
-        parts.len(),
-        |tmp, total| create_layout(tmp, total, &state),
-        |tmp, offset| write_rows(tmp, offset, parts, share),
-    )
+    turns
+        .write(
+            comm,
+            path,
+            parts.len(),
+            |tmp, total| create_layout(tmp, total, parts.families, &state),
+            |tmp, offset| write_rows(tmp, offset, parts, share),
+        )
+        .map_err(Error::from)
 }
 
 /// Rows per checksummed chunk of the particle datasets (1024 records are
 /// 320 KiB).
 const CHECKSUM_CHUNK_ROWS: usize = 1024;
 
-fn create_layout(tmp: &Path, n: u64, st: &RunState) -> hdf5::Result<()> {
+fn create_layout(tmp: &Path, n: u64, fam: Families, st: &RunState) -> hdf5::Result<()> {
     let f = create_file(tmp)?;
-    write_layout(&f, n, st)?;
+    write_layout(&f, n, fam, st)?;
     super::h5::close(f)
 }
 
-/// The groups, the state and the empty particle datasets of `n` rows.
-fn write_layout(f: &File, n: u64, st: &RunState) -> hdf5::Result<()> {
+/// The groups, the state and the empty particle datasets of `n` rows of
+/// the records of families `fam`.
+fn write_layout(f: &File, n: u64, fam: Families, st: &RunState) -> hdf5::Result<()> {
     let g = f.create_group("Particles")?;
     let n = n as usize;
+    let words = Particles::zeroed(0, fam).record_words();
     // Chunked with a Fletcher-32 checksum per chunk, which HDF5 checks on
     // every read: a checkpoint whose particle rows were damaged (a disk
     // error, a bad copy) is refused instead of restarting with garbage.
     let chunk = n.clamp(1, CHECKSUM_CHUNK_ROWS);
     g.new_dataset::<u64>()
-        .shape((n, RECORD_WORDS))
-        .chunk((chunk, RECORD_WORDS))
+        .shape((n, words))
+        .chunk((chunk, words))
         .fletcher32()
         .create("Records")?;
     g.new_dataset::<f64>()
@@ -196,7 +208,9 @@ fn write_layout(f: &File, n: u64, st: &RunState) -> hdf5::Result<()> {
     let a = f.create_group("State")?;
     string(&a, "Format", FORMAT)?;
     string(&a, "Code", concat!("consph ", env!("CARGO_PKG_VERSION")))?;
-    scalar(&a, "RecordWords", RECORD_WORDS as u64)?;
+    scalar(&a, "RecordWords", words as u64)?;
+    scalar(&a, "Families", fam.bits())?;
+    string(&a, "FamilyNames", &fam.names())?;
     scalar(&a, "Step", st.step)?;
     scalar(&a, "Time", st.time)?;
     scalar(&a, "BlockStart", st.block_start)?;
@@ -223,12 +237,12 @@ fn write_rows(tmp: &Path, offset: usize, p: &Particles, share: &RankShare) -> hd
 
 /// Writes `p` and its share as rows `offset ..` of group `g`.
 fn write_records(g: &Group, offset: usize, p: &Particles, share: &RankShare) -> hdf5::Result<()> {
-    let n = p.len();
-    let mut words = Vec::with_capacity(n * RECORD_WORDS);
+    let (n, w) = (p.len(), p.record_words());
+    let mut words = Vec::with_capacity(n * w);
     for i in 0..n {
         p.pack_record(i, &mut words);
     }
-    let records = Array2::from_shape_vec((n, RECORD_WORDS), words).expect("N × RECORD_WORDS");
+    let records = Array2::from_shape_vec((n, w), words).expect("N × record words");
     g.dataset("Records")?
         .write_slice(&records, s![offset..offset + n, ..])?;
     g.dataset("TimeStepTarget")?
@@ -237,25 +251,111 @@ fn write_records(g: &Group, offset: usize, p: &Particles, share: &RankShare) -> 
 
 /// Reads the checkpoint at `path` for `rank` of `ranks`: on the rank count
 /// that wrote it, each rank's own rows; on another, an even slab of the
-/// rows (which are in key order). Errors name the file and what is wrong.
-pub fn read_checkpoint(path: &Path, rank: usize, ranks: usize) -> Result<Checkpoint, String> {
+/// rows (which are in key order). Errors name the file and what is wrong;
+/// a checkpoint of another format is refused, naming both formats.
+pub fn read_checkpoint(path: &Path, rank: usize, ranks: usize) -> Result<Checkpoint> {
     let shown = path.display();
     if !path.exists() {
-        return Err(format!(
+        return Err(Error::Msg(format!(
             "no checkpoint {shown}: --restart needs the output folder of a run \
              that wrote one ([output] checkpoint_every_steps or \
              checkpoint_every_minutes, or a SIGTERM/SIGINT)"
-        ));
+        )));
     }
-    let bad = |e: hdf5::Error| format!("checkpoint {shown}: {e}");
     let f = File::open(path).map_err(|e| format!("cannot open checkpoint {shown}: {e}"))?;
+    let bad = |e: hdf5::Error| Error::file(path, format!("checkpoint: {e}"));
     let a = f.group("State").map_err(bad)?;
-    let format = super::read_attr_string(&a, "Format").unwrap_or_default();
+    let fam = families(path, &a)?;
+    let state = read_state(path, &f, &a)?;
+    let n: u64 = state.counts.iter().sum();
+    let same_ranks = state.counts.len() == ranks;
+    let rows = match same_ranks {
+        true => {
+            let start: u64 = state.counts[..rank].iter().sum();
+            start as usize..(start + state.counts[rank]) as usize
+        }
+        false => {
+            let n = n as usize;
+            n * rank / ranks..n * (rank + 1) / ranks
+        }
+    };
+    let g = f.group("Particles").map_err(bad)?;
+    let records: Array2<u64> = g
+        .dataset("Records")
+        .and_then(|d| d.read_slice_2d(s![rows.clone(), ..]))
+        .map_err(bad)?;
+    let dt_target = g
+        .dataset("TimeStepTarget")
+        .and_then(|d| d.read_slice_1d(rows.clone()))
+        .map_err(bad)?
+        .to_vec();
+    let mut parts = Particles::zeroed(0, fam);
+    let words: Vec<u64> = records.iter().copied().collect();
+    parts.push_records(&words);
+    if parts.len() != rows.len() || dt_target.len() != rows.len() {
+        let msg = format!("checkpoint: rows {rows:?} are incomplete");
+        return Err(Error::file(path, msg));
+    }
+    Ok(Checkpoint {
+        state,
+        parts,
+        dt_target,
+        same_ranks,
+    })
+}
+
+/// The families of the records of the checkpoint whose `/State` is `a`,
+/// after its format and record width are checked: a checkpoint of
+/// another format is refused in one line naming its format and this one.
+fn families(path: &Path, a: &Group) -> Result<Families> {
+    let format = super::read_attr_string(a, "Format").unwrap_or_default();
     if format != FORMAT {
-        return Err(format!(
-            "{shown}: format {format:?}, this consph reads {FORMAT:?}"
+        let code = super::read_attr_string(a, "Code").unwrap_or("an unknown consph".into());
+        let theirs = match format.strip_prefix("consph checkpoint ") {
+            Some(v) => format!("checkpoint format {v} (written by {code})"),
+            None => format!("format {format:?}, not a consph checkpoint format"),
+        };
+        return Err(Error::file(
+            path,
+            format!(
+                "{theirs}; this consph reads checkpoint format {FORMAT_VERSION} only: \
+                 go on with the consph that wrote it, or rerun the scene from the start"
+            ),
         ));
     }
+    let attr = |name: &str| {
+        a.attr(name)
+            .and_then(|x| x.read_scalar::<u64>())
+            .map_err(|e| Error::file(path, format!("checkpoint: {e}")))
+    };
+    let bits = a
+        .attr("Families")
+        .and_then(|x| x.read_scalar::<u8>())
+        .map_err(|e| Error::file(path, format!("checkpoint: {e}")))?;
+    let fam = Families::from_bits(bits).ok_or_else(|| {
+        Error::file(
+            path,
+            format!("checkpoint: State/Families {bits} is no set of families"),
+        )
+    })?;
+    let words = attr("RecordWords")?;
+    let ours = Particles::zeroed(0, fam).record_words();
+    if words != ours as u64 {
+        return Err(Error::file(
+            path,
+            format!(
+                "written with {words} words per particle for the families {}, this consph \
+                 packs {ours} (of at most {RECORD_WORDS}): go on with the consph that wrote it",
+                fam.names()
+            ),
+        ));
+    }
+    Ok(fam)
+}
+
+/// The run's state: `/State`'s attributes (`a`), `/Ranks` and `/Scene`.
+fn read_state(path: &Path, f: &File, a: &Group) -> Result<RunState> {
+    let bad = |e: hdf5::Error| Error::file(path, format!("checkpoint: {e}"));
     let u = |name: &str| {
         a.attr(name)
             .and_then(|x| x.read_scalar::<u64>())
@@ -272,21 +372,14 @@ pub fn read_checkpoint(path: &Path, rank: usize, ranks: usize) -> Result<Checkpo
             .map(|v| v != 0)
             .map_err(bad)
     };
-    let vec3 = |name: &str| -> Result<Vec3, String> {
+    let vec3 = |name: &str| -> Result<Vec3> {
         let v = a
             .attr(name)
             .and_then(|x| x.read_raw::<f64>())
             .map_err(bad)?;
         v.try_into()
-            .map_err(|_| format!("checkpoint {shown}: State/{name} is not 3 numbers"))
+            .map_err(|_| Error::file(path, format!("checkpoint: State/{name} is not 3 numbers")))
     };
-    let words = u("RecordWords")?;
-    if words != RECORD_WORDS as u64 {
-        return Err(format!(
-            "{shown}: written with {words} words per particle, this consph packs {RECORD_WORDS}: \
-             restart it with the consph that wrote it"
-        ));
-    }
     let ranks_ds = f.group("Ranks").map_err(bad)?;
     let read_u64s = |name: &str| {
         ranks_ds
@@ -295,15 +388,16 @@ pub fn read_checkpoint(path: &Path, rank: usize, ranks: usize) -> Result<Checkpo
             .map_err(bad)
     };
     let sc = f.group("Scene").map_err(bad)?;
-    let text = |name: &str| -> Result<String, String> {
+    let text = |name: &str| -> Result<String> {
         let b = sc
             .dataset(name)
             .and_then(|d| d.read_raw::<u8>())
             .map_err(bad)?;
-        String::from_utf8(b).map_err(|_| format!("checkpoint {shown}: Scene/{name} is not UTF-8"))
+        String::from_utf8(b)
+            .map_err(|_| Error::file(path, format!("checkpoint: Scene/{name} is not UTF-8")))
     };
     let sets = text("Sets")?;
-    let state = RunState {
+    Ok(RunState {
         step: u("Step")?,
         time: x("Time")?,
         block_start: x("BlockStart")?,
@@ -332,39 +426,5 @@ pub fn read_checkpoint(path: &Path, rank: usize, ranks: usize) -> Result<Checkpo
         scene_path: text("Path")?,
         scene_text: text("Text")?,
         scene_sets: sets.lines().map(str::to_string).collect(),
-    };
-    let n: u64 = state.counts.iter().sum();
-    let same_ranks = state.counts.len() == ranks;
-    let rows = match same_ranks {
-        true => {
-            let start: u64 = state.counts[..rank].iter().sum();
-            start as usize..(start + state.counts[rank]) as usize
-        }
-        false => {
-            let n = n as usize;
-            n * rank / ranks..n * (rank + 1) / ranks
-        }
-    };
-    let g = f.group("Particles").map_err(bad)?;
-    let records: Array2<u64> = g
-        .dataset("Records")
-        .and_then(|d| d.read_slice_2d(s![rows.clone(), ..]))
-        .map_err(bad)?;
-    let column = |name: &str| -> Result<Vec<f64>, String> {
-        let v = g.dataset(name).and_then(|d| d.read_slice_1d(rows.clone()));
-        Ok(v.map_err(bad)?.to_vec())
-    };
-    let dt_target = column("TimeStepTarget")?;
-    let mut parts = Particles::default();
-    let words: Vec<u64> = records.iter().copied().collect();
-    parts.push_records(&words);
-    if parts.len() != rows.len() || dt_target.len() != rows.len() {
-        return Err(format!("checkpoint {shown}: rows {rows:?} are incomplete"));
-    }
-    Ok(Checkpoint {
-        state,
-        parts,
-        dt_target,
-        same_ranks,
     })
 }
