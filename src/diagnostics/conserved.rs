@@ -51,7 +51,9 @@ pub fn conserved(comm: &Comm, p: &Particles, own: Range<usize>) -> Conserved {
             local[5 + d] += m * l[d];
         }
         local[8] += p.neighbours[i] as f64;
-        local[9] += 0.5 * m * p.potential[i];
+        if let Some(phi) = p.potential.get(i) {
+            local[9] += 0.5 * m * phi;
+        }
     }
     let s = comm.sum_f64s(&local);
     let n = comm.sum_u64(own.len() as u64);

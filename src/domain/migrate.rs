@@ -3,7 +3,7 @@
 
 use super::KeySplit;
 use crate::comm::Comm;
-use crate::particles::{Particles, RECORD_WORDS};
+use crate::particles::Particles;
 
 /// What a migration moved.
 #[derive(Debug, Clone, Copy, Default)]
@@ -45,7 +45,7 @@ pub fn migrate(
     let mut n_in = 0;
     for words in &received {
         out.push_records(words);
-        n_in += words.len() / RECORD_WORDS;
+        n_in += words.len() / out.record_words();
     }
     (
         out,

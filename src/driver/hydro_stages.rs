@@ -254,9 +254,12 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
                 ("InternalEnergy", p.u[i].is_finite()),
                 ("Density", p.rho[i].is_finite()),
                 ("SmoothingLength", p.h[i].is_finite()),
-                ("Pressure", p.pressure[i].is_finite()),
+                ("Pressure", p.pressure.get(i).is_none_or(|x| x.is_finite())),
                 ("Acceleration", p.acc[i].iter().all(|x| x.is_finite())),
-                ("Potential", p.potential[i].is_finite()),
+                (
+                    "Potential",
+                    p.potential.get(i).is_none_or(|x| x.is_finite()),
+                ),
             ]
             .into_iter()
             .find(|(_, ok)| !ok);

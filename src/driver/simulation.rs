@@ -26,7 +26,7 @@ use crate::hydro::partition_of_unity::partition_of_unity;
 use crate::io::snapshot::{snapshot_path, write_snapshot_ranks, ForceRows, SnapshotMeta};
 use crate::kernel::Kernel;
 use crate::neighbours::{Boundary, NeighbourTree, SimBox};
-use crate::particles::{check_coincident, Particles};
+use crate::particles::{check_coincident, Families, Particles};
 use crate::scene::RunPlan;
 use crate::with_correction;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -205,7 +205,8 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             opts,
             bnd,
             sim_box: init.sim_box,
-            parts: init.parts,
+            parts: (init.parts)
+                .with_families(Families::of(plan.hydro.is_some(), plan.gravity.is_some())),
             halo: Halo::none(comm.size(), n),
             split: KeySplit::whole(comm.size()),
             groups: Vec::new(),
@@ -627,7 +628,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         traffic.migrated = moved.sent;
         let (keys, order) = sort_order(&locals.pos, &locals.id, &self.sim_box);
         locals.permute(&order);
-        check_coincident(&locals.pos, &locals.id, &keys)?;
+        check_coincident(&locals.pos, &locals.id, &keys).map_err(|e| e.to_string())?;
         let size = self.plan.loaded.scene.sph.group_size;
         self.groups = build_groups(&keys, &locals.pos, size);
         self.halo = Halo::none(self.comm.size(), locals.len());

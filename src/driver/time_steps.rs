@@ -23,6 +23,7 @@ use crate::integrate::Stepping;
 use crate::kernel::Kernel;
 use crate::math::wrap_into_box;
 use crate::neighbours::Boundary;
+use crate::particles::Family;
 
 /// Where a run is on its time line.
 #[derive(Debug, Clone, Copy)]
@@ -147,7 +148,9 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
                 p.tick_end[i] = tick + ticks(bin);
                 let half = 0.5 * ticks(bin) as f64 * dt_tick;
                 open_kick(p, i, half);
-                self.viscous_heat += p.mass[i] * p.du_visc[i] * half;
+                if p.has(Family::Hydro) {
+                    self.viscous_heat += p.mass[i] * p.du_visc[i] * half;
+                }
                 continue;
             }
             let step = (p.tick_end[i] - p.tick_begin[i]) as f64 * dt_tick;
@@ -202,7 +205,9 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
             if p.tick_begin[i] == tick {
                 let half = 0.5 * (p.tick_end[i] - tick) as f64 * dt_tick;
                 open_kick(p, i, half);
-                self.viscous_heat += p.mass[i] * p.du_visc[i] * half;
+                if p.has(Family::Hydro) {
+                    self.viscous_heat += p.mass[i] * p.du_visc[i] * half;
+                }
             }
         }
     }
@@ -230,7 +235,9 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
             let since_mid = since_mid(&p, i, next, dt_tick);
             let a = p.acc[i];
             p.vel[i] = [0, 1, 2].map(|d| vh[d] + a[d] * since_mid);
-            p.u[i] = p.u_half[i] + p.du_dt[i] * since_mid;
+            if hydro {
+                p.u[i] = p.u_half[i] + p.du_dt[i] * since_mid;
+            }
             if hydro && p.tick_end[i] != next {
                 let f = (-p.div_v[i] * dt).exp();
                 p.rho[i] *= f;
@@ -270,7 +277,9 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
             }
             let dt = (p.tick_end[i] - p.tick_begin[i]) as f64 * dt_tick;
             let half = 0.5 * dt;
-            self.viscous_heat += p.mass[i] * p.du_visc[i] * half;
+            if hydro.is_some() {
+                self.viscous_heat += p.mass[i] * p.du_visc[i] * half;
+            }
             let (vh, a) = (p.vel_half[i], p.acc[i]);
             p.vel[i] = [0, 1, 2].map(|d| vh[d] + a[d] * half);
             if energy {
@@ -329,8 +338,11 @@ fn cut_step(
             p.pos[i][d] = wrap_into_box(p.pos[i][d], sim_box.size[d]);
         }
     }
-    p.u_half[i] -= p.du_dt[i] * cut;
-    let heat = p.mass[i] * p.du_visc[i] * cut;
+    let mut heat = 0.0;
+    if p.has(Family::Hydro) {
+        p.u_half[i] -= p.du_dt[i] * cut;
+        heat = p.mass[i] * p.du_visc[i] * cut;
+    }
     p.time_bin[i] = bin;
     p.tick_end[i] = end;
     // The prediction at this time, with the new midpoint.
@@ -349,5 +361,7 @@ fn since_mid(p: &crate::particles::Particles, i: usize, tick: u64, dt_tick: f64)
 fn open_kick(p: &mut crate::particles::Particles, i: usize, half: f64) {
     let (v, a) = (p.vel[i], p.acc[i]);
     p.vel_half[i] = [0, 1, 2].map(|d| v[d] + a[d] * half);
-    p.u_half[i] = p.u[i] + p.du_dt[i] * half;
+    if p.has(Family::Hydro) {
+        p.u_half[i] = p.u[i] + p.du_dt[i] * half;
+    }
 }

@@ -319,8 +319,11 @@ fn write_fields(g: &Group, offset: usize, p: &Particles, meta: &SnapshotMeta) ->
         .write_slice(&vec3(&p.pos), s![rows.clone(), ..])?;
     g.dataset("Velocities")?
         .write_slice(&vec3(&p.vel), s![rows.clone(), ..])?;
+    // A field of a family the store does not hold is written as zeros.
+    let zeros = vec![0.0; n];
+    let held = |v| held_or(v, &zeros);
     for (name, _, _, field) in F64_FIELDS {
-        g.dataset(name)?.write_slice(field(p), rows.clone())?;
+        g.dataset(name)?.write_slice(held(field(p)), rows.clone())?;
     }
     if meta.gravity {
         g.dataset(ACCELERATION.0)?
@@ -330,7 +333,7 @@ fn write_fields(g: &Group, offset: usize, p: &Particles, meta: &SnapshotMeta) ->
     }
     if let Some(force) = &meta.force {
         for (name, _, _, field) in FORCE_FIELDS {
-            g.dataset(name)?.write_slice(field(p), rows.clone())?;
+            g.dataset(name)?.write_slice(held(field(p)), rows.clone())?;
         }
         g.dataset(HYDRO_ACCELERATION.0)?
             .write_slice(&vec3(force.hydro_acc), s![rows.clone(), ..])?;
@@ -342,6 +345,15 @@ fn write_fields(g: &Group, offset: usize, p: &Particles, meta: &SnapshotMeta) ->
     g.dataset("ParticleIDs")?.write_slice(&p.id, rows.clone())?;
     g.dataset("NeighbourCount")?
         .write_slice(&p.neighbours, rows)
+}
+
+/// `v`, or `zeros` when `v`'s family is not held (`v` empty).
+fn held_or<'a>(v: &'a [f64], zeros: &'a [f64]) -> &'a [f64] {
+    if v.len() == zeros.len() {
+        v
+    } else {
+        zeros
+    }
 }
 
 /// Exponents of mass, length and time in a quantity's unit.
