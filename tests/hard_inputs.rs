@@ -120,7 +120,7 @@ fn nan_coordinates_refused_with_ids() {
     let e = refused(&d, &file_scene(&ic), &[]);
     // The 11th particle, ID 11, and no other.
     assert!(
-        e.contains("1 particle with non-finite (NaN or infinite) coordinates, IDs: 11\n"),
+        e.contains("1 particle with non-finite (NaN or infinite) coordinates (IDs 11)\n"),
         "{e}"
     );
 }
@@ -149,7 +149,7 @@ fn coincident_particles_refused_with_ids() {
     let e = refused(&d, &file_scene(&ic), &[]);
     // IDs 21, 22 and 501 share a position: three pairs, each named.
     assert!(
-        e.contains("3 pair(s) of particles at exactly the same position (IDs "),
+        e.contains("3 particles with exactly the same position as another, in 3 pair(s) (IDs "),
         "{e}"
     );
     for (a, b) in [(21, 22), (21, 501), (22, 501)] {

@@ -119,7 +119,7 @@ fn build(plan: &RunPlan, rank: usize, ranks: usize) -> Result<InitialState, Stri
             g_const: plan.units.g,
         };
         let (p, b) = generate(ic, plan.n_particles, &gas)?;
-        check_fields(&p)?;
+        check_fields(&p).map_err(|e| e.to_string())?;
         let mut p = p.select(&slab(p.len(), rank, ranks));
         // A generator's own set, wrapped where it reaches past an edge (the
         // mirrored shock tube); a file's particles are checked instead

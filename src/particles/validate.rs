@@ -2,6 +2,7 @@
 //! meaningless results. Each error names the offending particles by ID.
 
 use super::Particles;
+use crate::error::{Error, Result};
 use crate::math::Vec3;
 
 /// Lists at most this many IDs in an error message.
@@ -26,8 +27,9 @@ pub fn listed(ids: &[u64]) -> String {
 
 /// Finite coordinates, velocities and internal energies, positive finite
 /// masses, and smoothing lengths (first guesses of H) that are finite and
-/// ≥ 0 (0: no guess). Each error counts the particles and lists their IDs.
-pub fn check_fields(p: &Particles) -> Result<(), String> {
+/// ≥ 0 (0: no guess). Each error ([`Error::Particles`]) counts the
+/// particles and lists their IDs.
+pub fn check_fields(p: &Particles) -> Result<()> {
     let checks: [(&str, &dyn Fn(usize) -> bool); 5] = [
         ("non-finite (NaN or infinite) coordinates", &|i| {
             p.pos[i].iter().all(|x| x.is_finite())
@@ -49,11 +51,10 @@ pub fn check_fields(p: &Particles) -> Result<(), String> {
     for (what, ok) in checks {
         let bad: Vec<u64> = (0..p.len()).filter(|&i| !ok(i)).map(|i| p.id[i]).collect();
         if !bad.is_empty() {
-            return Err(format!(
-                "{} with {what}, IDs: {}",
-                particles_count(bad.len()),
-                listed(&bad)
-            ));
+            return Err(Error::Particles {
+                ids: bad,
+                what: what.to_string(),
+            });
         }
     }
     Ok(())
@@ -63,9 +64,11 @@ pub fn check_fields(p: &Particles) -> Result<(), String> {
 /// identical kernel sums, would feel no force between them and never
 /// separate, which always means broken initial conditions. `keys` are the
 /// particles' curve keys in the current (sorted by key) order, so
-/// coincident particles are neighbours in that order.
-pub fn check_coincident(pos: &[Vec3], ids: &[u64], keys: &[u64]) -> Result<(), String> {
+/// coincident particles are neighbours in that order. The error
+/// ([`Error::Particles`]) names the pairs and lists the particles' IDs.
+pub fn check_coincident(pos: &[Vec3], ids: &[u64], keys: &[u64]) -> Result<()> {
     let mut pairs = Vec::new();
+    let mut at_fault = Vec::new();
     let mut start = 0;
     while start < keys.len() {
         let mut end = start + 1;
@@ -76,6 +79,7 @@ pub fn check_coincident(pos: &[Vec3], ids: &[u64], keys: &[u64]) -> Result<(), S
             for b in a + 1..end {
                 if pos[a] == pos[b] {
                     pairs.push(format!("{} and {}", ids[a], ids[b]));
+                    at_fault.extend([ids[a], ids[b]]);
                 }
             }
         }
@@ -86,10 +90,15 @@ pub fn check_coincident(pos: &[Vec3], ids: &[u64], keys: &[u64]) -> Result<(), S
     }
     let n = pairs.len();
     pairs.truncate(MAX_LISTED);
-    Err(format!(
-        "{n} pair(s) of particles at exactly the same position (IDs {}{}); \
-         coincident particles never separate in SPH: move or merge them",
-        pairs.join("; "),
-        if n > MAX_LISTED { "; …" } else { "" }
-    ))
+    at_fault.sort_unstable();
+    at_fault.dedup();
+    Err(Error::Particles {
+        ids: at_fault,
+        what: format!(
+            "exactly the same position as another, in {n} pair(s) (IDs {}{}); coincident \
+             particles never separate in SPH: move or merge them",
+            pairs.join("; "),
+            if n > MAX_LISTED { "; …" } else { "" }
+        ),
+    })
 }
