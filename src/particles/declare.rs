@@ -288,48 +288,45 @@ macro_rules! particle_fields {
             /// Appends particle `i` as a record of [`Self::record_words`]
             /// words: the held fields that travel in records.
             pub fn pack_record(&self, i: usize, out: &mut Vec<u64>) {
-                let f = self.families;
-                $( if $record && f.has(Family::$family) {
-                    Word::put(self.$name[i], out);
-                } )*
+                self.pack(i, out, false);
             }
 
             /// Appends the particles of records packed by a store of the
             /// same families.
             pub fn push_records(&mut self, words: &[u64]) {
-                let f = self.families;
-                for r in words.chunks_exact(self.record_words()) {
-                    let mut k = 0;
-                    $( if f.has(Family::$family) {
-                        match $record {
-                            true => {
-                                self.$name.push(<$ty as Word>::get(&r[k..]));
-                                k += <$ty as Word>::WORDS;
-                            }
-                            false => self.$name.push($default),
-                        }
-                    } )*
-                    let _ = k;
-                }
+                self.push(words, false);
             }
 
             /// Appends particle `i` as a ghost record of
             /// [`Self::ghost_words`] words.
             pub fn pack_ghost(&self, i: usize, out: &mut Vec<u64>) {
-                let f = self.families;
-                $( if $ghost && f.has(Family::$family) {
-                    Word::put(self.$name[i], out);
-                } )*
+                self.pack(i, out, true);
             }
 
             /// Appends ghosts from their records; the fields a ghost does
             /// not carry are at their default until refreshed.
             pub fn push_ghosts(&mut self, words: &[u64]) {
+                self.push(words, true);
+            }
+
+            /// Appends particle `i`'s held fields that travel in ghosts
+            /// (`ghost`) or in records.
+            fn pack(&self, i: usize, out: &mut Vec<u64>, ghost: bool) {
                 let f = self.families;
-                for r in words.chunks_exact(self.ghost_words()) {
+                $( if (if ghost { $ghost } else { $record }) && f.has(Family::$family) {
+                    Word::put(self.$name[i], out);
+                } )*
+            }
+
+            /// Appends the particles of ghost (`ghost`) or full records;
+            /// the held fields they do not carry at their default.
+            fn push(&mut self, words: &[u64], ghost: bool) {
+                let f = self.families;
+                let width = declare::words(FIELDS, f, ghost);
+                for r in words.chunks_exact(width) {
                     let mut k = 0;
                     $( if f.has(Family::$family) {
-                        match $ghost {
+                        match if ghost { $ghost } else { $record } {
                             true => {
                                 self.$name.push(<$ty as Word>::get(&r[k..]));
                                 k += <$ty as Word>::WORDS;
