@@ -8,8 +8,6 @@
 //! Ranks agree on an error through [`crate::comm::Comm::all_ok`], which
 //! sends its message ([`Error::OnRank`] on the other ranks).
 
-use crate::hydro::density::DensityError;
-use crate::particles::listed;
 use std::path::{Path, PathBuf};
 
 /// What went wrong, and where.
@@ -46,9 +44,14 @@ pub enum Error {
         /// What is wrong with them.
         what: String,
     },
-    /// The h solve of a particle failed.
-    #[error(transparent)]
-    Density(#[from] DensityError),
+    /// One particle at fault (the h solve's failures): `particle ID: why`.
+    #[error("particle {id}: {msg}")]
+    Particle {
+        /// Its ID.
+        id: u64,
+        /// What went wrong and what to change.
+        msg: String,
+    },
     /// An error another rank met, as that rank said it.
     #[error("rank {rank}: {msg}")]
     OnRank {
@@ -156,6 +159,18 @@ impl From<hdf5::Error> for Error {
     fn from(e: hdf5::Error) -> Self {
         Error::Msg(e.to_string())
     }
+}
+
+/// Lists at most this many IDs in an error message.
+pub const MAX_LISTED: usize = 8;
+
+/// At most [`MAX_LISTED`] IDs, then "…".
+pub fn listed(ids: &[u64]) -> String {
+    let mut s: Vec<String> = ids.iter().take(MAX_LISTED).map(|i| i.to_string()).collect();
+    if ids.len() > MAX_LISTED {
+        s.push("…".into());
+    }
+    s.join(", ")
 }
 
 /// `path:line:column: msg`, the parts that are known.

@@ -146,8 +146,7 @@ fn one<K: Kernel, B: Boundary>(
     params: &DensityParams,
 ) -> Result<Timing> {
     let t = Instant::now();
-    let rep =
-        solve_density::<K, B>(bnd, parts, groups, tree, params, &()).map_err(|e| e.to_string())?;
+    let rep = solve_density::<K, B>(bnd, parts, groups, tree, params, &())?;
     let solve_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let all = vec![true; parts.len()];

@@ -70,8 +70,7 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<()> {
             tolerance: 1e-6,
             h_max,
         };
-        solve_density::<WendlandC4, _>(&bnd, &mut p, &groups, &tree, &params, &())
-            .map_err(|e| e.to_string())?;
+        solve_density::<WendlandC4, _>(&bnd, &mut p, &groups, &tree, &params, &())?;
         for i in 0..n {
             p.pressure[i] = 2.0 / 3.0 * p.rho[i] * p.u[i];
             p.sound_speed[i] = (5.0 / 3.0 * p.pressure[i] / p.rho[i]).sqrt();

@@ -13,6 +13,7 @@ use super::{Ctx, State};
 use crate::integrate::bins::{bin_for, ticks, woken_end, BINS, TICKS};
 use crate::integrate::leapfrog::{cut_step, open_kick};
 use crate::integrate::{Clock, Stepping};
+use crate::particles::Family;
 
 /// Begins a block where every particle is synchronised, with the steps
 /// `dt_target` of the last computation: its length (see the module doc),
@@ -68,10 +69,13 @@ pub fn start_block(st: &mut State, len: f64, individual: bool) {
         p.tick_end[i] = ticks(p.time_bin[i]);
     }
     let dt_tick = st.clock.dt_tick();
+    let gas = p.has(Family::Hydro);
     for i in own {
         let half = 0.5 * p.tick_end[i] as f64 * dt_tick;
         open_kick(p, i, half);
-        st.viscous_heat += p.mass[i] * p.du_visc[i] * half;
+        if gas {
+            st.viscous_heat += p.mass[i] * p.du_visc[i] * half;
+        }
     }
 }
 

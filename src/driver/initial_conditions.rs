@@ -28,5 +28,5 @@ pub fn write_initial_conditions(plan: &RunPlan, comm: &Comm, out: &Path) -> Resu
         // the snapshots of a run.
         force: None,
     };
-    Ok(write_snapshot_ranks(comm, out, &init.parts, &meta)?)
+    write_snapshot_ranks(comm, out, &init.parts, &meta)
 }

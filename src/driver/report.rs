@@ -172,12 +172,7 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
                 correction_used: used.as_deref(),
             }),
         };
-        Ok(write_snapshot_ranks(
-            self.cx.comm,
-            path,
-            &self.st.particles(),
-            &meta,
-        )?)
+        write_snapshot_ranks(self.cx.comm, path, &self.st.particles(), &meta)
     }
 
     /// The rows of `output.force_fields` that the particles do not hold,
@@ -215,7 +210,7 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
 
     /// Every evolved field of this rank's particles is finite; else the
     /// step, the first such particle's ID and the field.
-    pub(super) fn check_finite(&self) -> std::result::Result<(), String> {
+    pub(super) fn check_finite(&self) -> Result<()> {
         let p = &self.st.parts;
         for i in self.st.halo.local.clone() {
             let bad = [
@@ -224,31 +219,29 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
                 ("InternalEnergy", p.u[i].is_finite()),
                 ("Density", p.rho[i].is_finite()),
                 ("SmoothingLength", p.h[i].is_finite()),
-                ("Pressure", p.pressure[i].is_finite()),
+                ("Pressure", p.pressure.get(i).is_none_or(|x| x.is_finite())),
                 ("Acceleration", p.acc[i].iter().all(|x| x.is_finite())),
-                ("Potential", p.potential[i].is_finite()),
+                (
+                    "Potential",
+                    p.potential.get(i).is_none_or(|x| x.is_finite()),
+                ),
             ]
             .into_iter()
             .find(|(_, ok)| !ok);
             if let Some((field, _)) = bad {
-                return Err(format!(
+                return Err(crate::Error::Msg(format!(
                     "step {}, t = {:.6e}: particle {} has a non-finite {field}",
                     self.st.step, self.st.time, p.id[i]
-                ));
+                )));
             }
         }
         Ok(())
     }
 
     /// Writes `snapshot_emergency.hdf5` with the state as it is and returns
-    /// the message of the failed check (every rank agrees on it).
-    pub(super) fn emergency(&self, local: std::result::Result<(), String>) -> String {
-        let msg = self
-            .cx
-            .comm
-            .all_ok(local)
-            .err()
-            .unwrap_or_else(|| "non-finite values".into());
+    /// the failed check's message `msg` (every rank agreed on it) with
+    /// where the state went.
+    pub(super) fn emergency(&self, msg: crate::Error) -> String {
         let out = &self.cx.opts.out_dir;
         let path = out.join("snapshot_emergency.hdf5");
         let written = self

@@ -23,23 +23,20 @@ pub struct RestartArgs<'a> {
 /// with. Every rank returns the same verdict.
 pub fn restart_plan(comm: &Comm, dir: &Path, args: &RestartArgs) -> Result<(RunPlan, Checkpoint)> {
     let read = read_checkpoint(&checkpoint_path(dir), comm.rank(), comm.size());
-    comm.all_ok(read.as_ref().map(|_| ()).map_err(Clone::clone))?;
-    let cp = read?;
+    let cp = comm.agree(read)?;
     let st = &cp.state;
     let path = PathBuf::from(&st.scene_path);
-    let saved = resolve_plan(
-        scene_from_text(&path, st.scene_text.clone(), &st.scene_sets).map_err(|e| e.to_string())?,
-    )
+    let saved = resolve_plan(scene_from_text(
+        &path,
+        st.scene_text.clone(),
+        &st.scene_sets,
+    )?)
     .map_err(|e| format!("the checkpoint's scene no longer resolves: {e}"))?;
     let plan = match args.scene {
-        Some(scene) => load_scene(scene, args.sets)
-            .and_then(resolve_plan)
-            .map_err(|e| e.to_string())?,
+        Some(scene) => load_scene(scene, args.sets).and_then(resolve_plan)?,
         None => {
             let sets: Vec<String> = st.scene_sets.iter().chain(args.sets).cloned().collect();
-            scene_from_text(&path, st.scene_text.clone(), &sets)
-                .and_then(resolve_plan)
-                .map_err(|e| e.to_string())?
+            scene_from_text(&path, st.scene_text.clone(), &sets).and_then(resolve_plan)?
         }
     };
     let changed = changed_params(&saved.params, &plan.params);

@@ -71,7 +71,7 @@ fn build(plan: &RunPlan, rank: usize, ranks: usize) -> Result<InitialState> {
     let ic = &plan.loaded.scene.initial_conditions;
     let (parts, sim_box) = if ic.generator == Generator::File {
         let path = plan.ic_file.as_ref().expect("resolved IC file");
-        let f = read_ic_slab(path, rank, ranks).map_err(|e| e.to_string())?;
+        let f = read_ic_slab(path, rank, ranks)?;
         check_fields(&f.parts).map_err(|e| format!("{}: {e}", path.display()))?;
         let periodic = match ic.boundary {
             Some(b) => b == BoundaryKind::Periodic,
@@ -79,7 +79,7 @@ fn build(plan: &RunPlan, rank: usize, ranks: usize) -> Result<InitialState> {
         };
         let sim_box = if periodic {
             let size = match (ic.box_size, f.box_size) {
-                (Some(b), _) => b.edges().map_err(|e| e.to_string())?,
+                (Some(b), _) => b.edges()?,
                 (None, Some(b)) => b,
                 (None, None) => {
                     return Err(format!(
@@ -106,7 +106,7 @@ fn build(plan: &RunPlan, rank: usize, ranks: usize) -> Result<InitialState> {
             kernel: plan.loaded.scene.sph.kernel,
             g_const: plan.units.g,
         };
-        let (p, b) = generate(ic, plan.n_particles, &gas).map_err(|e| e.to_string())?;
+        let (p, b) = generate(ic, plan.n_particles, &gas)?;
         check_fields(&p)?;
         let mut p = p.select(&slab(p.len(), rank, ranks));
         // A generator's own set, wrapped where it reaches past an edge (the

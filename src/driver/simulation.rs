@@ -20,7 +20,7 @@ use super::{blocks, Ctx, RunOptions, State};
 use crate::comm::Comm;
 use crate::diagnostics::{DiagnosticsCsv, StageId, Timers};
 use crate::kernel::Kernel;
-use crate::particles::Particles;
+use crate::particles::{Families, Particles};
 use crate::scene::RunPlan;
 use crate::space::Boundary;
 use crate::Result;
@@ -60,7 +60,10 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         bnd: B,
     ) -> Self {
         let seq = Sequence::of(plan);
-        let mut st = State::new(init.parts, init.sim_box, comm.size());
+        // The store holds only the scene's families.
+        let families = Families::of(plan.hydro.is_some(), plan.gravity.is_some());
+        let parts = init.parts.with_families(families);
+        let mut st = State::new(parts, init.sim_box, comm.size());
         // Every stage has a column from the first row on.
         for id in seq.ids() {
             st.timers.add(id, 0.0);
@@ -186,9 +189,8 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             timed(kick.as_mut(), &self.cx, &mut self.st)?;
         }
         let end = self.st.scratch.block_end;
-        let r = self.check_finite();
-        if self.cx.comm.all_ok(r.clone()).is_err() {
-            return Err(self.emergency(r).into());
+        if let Err(e) = self.cx.comm.agree(self.check_finite()) {
+            return Err(self.emergency(e).into());
         }
         let marks = &mut progress.marks;
         let at_output = end && (self.st.time >= progress.stop * (1.0 - 1e-12) || marks.due);

@@ -18,7 +18,7 @@
 
 use super::bins::TICKS;
 use crate::math::wrap_into_box;
-use crate::particles::Particles;
+use crate::particles::{Family, Particles};
 use crate::space::SimBox;
 
 /// Where a run is on its time line.
@@ -62,12 +62,14 @@ impl Clock {
     }
 }
 
-/// The opening half kick of particle i: v_{½} = v + a `half`,
-/// u_{½} = u + (du/dt) `half`.
+/// The opening half kick of particle i: v_{½} = v + a `half`, and with
+/// gas u_{½} = u + (du/dt) `half`.
 pub fn open_kick(p: &mut Particles, i: usize, half: f64) {
     let (v, a) = (p.vel[i], p.acc[i]);
     p.vel_half[i] = [0, 1, 2].map(|d| v[d] + a[d] * half);
-    p.u_half[i] = p.u[i] + p.du_dt[i] * half;
+    if p.has(Family::Hydro) {
+        p.u_half[i] = p.u[i] + p.du_dt[i] * half;
+    }
 }
 
 /// The closing half kick of particle i with the forces at the end of its
@@ -82,8 +84,8 @@ pub fn close_kick(p: &mut Particles, i: usize, half: f64, energy: bool) {
 }
 
 /// Drifts particle i by `dt` to tick `next` with v_{½} (wrapped into a
-/// periodic box) and predicts v and u there; with gas, a particle whose
-/// step goes on past `next` has ρ and H drifted by its last ∇·v.
+/// periodic box) and predicts v there; with gas also u, and a particle
+/// whose step goes on past `next` has ρ and H drifted by its last ∇·v.
 pub fn drift(
     p: &mut Particles,
     i: usize,
@@ -104,7 +106,9 @@ pub fn drift(
     let since_mid = since_mid(p, i, next, dt_tick);
     let a = p.acc[i];
     p.vel[i] = [0, 1, 2].map(|d| vh[d] + a[d] * since_mid);
-    p.u[i] = p.u_half[i] + p.du_dt[i] * since_mid;
+    if gas {
+        p.u[i] = p.u_half[i] + p.du_dt[i] * since_mid;
+    }
     if gas && p.tick_end[i] != next {
         let f = (-p.div_v[i] * dt).exp();
         p.rho[i] *= f;
@@ -137,8 +141,11 @@ pub fn cut_step(
             p.pos[i][d] = wrap_into_box(p.pos[i][d], sim_box.size[d]);
         }
     }
-    p.u_half[i] -= p.du_dt[i] * cut;
-    let heat = p.mass[i] * p.du_visc[i] * cut;
+    let mut heat = 0.0;
+    if p.has(Family::Hydro) {
+        p.u_half[i] -= p.du_dt[i] * cut;
+        heat = p.mass[i] * p.du_visc[i] * cut;
+    }
     p.time_bin[i] = bin;
     p.tick_end[i] = end;
     // The prediction at this time, with the new midpoint.

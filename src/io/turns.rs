@@ -71,7 +71,7 @@ impl Turns<'_> {
         }
         if comm.is_root() {
             match &status {
-                Ok(()) => status = commit_atomic(path).map_err(Into::into),
+                Ok(()) => status = commit_atomic(path),
                 Err(_) => discard_atomic(path),
             }
         }

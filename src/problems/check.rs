@@ -274,9 +274,12 @@ mod tests {
             .validate()
             .unwrap_err();
             assert!(
-                err.starts_with("initial_conditions.boundary = \"periodic\"")
-                    && err.contains(&format!("generator = \"{g}\" makes an isolated sphere"))
-                    && err.contains("boundary = \"open\""),
+                err.to_string()
+                    .starts_with("initial_conditions.boundary = \"periodic\"")
+                    && err
+                        .to_string()
+                        .contains(&format!("generator = \"{g}\" makes an isolated sphere"))
+                    && err.to_string().contains("boundary = \"open\""),
                 "{err}"
             );
         }
@@ -288,14 +291,16 @@ mod tests {
             .validate()
             .unwrap_err();
         assert!(
-            err.contains("only read with generator = \"sedov\""),
+            err.to_string()
+                .contains("only read with generator = \"sedov\""),
             "{err}"
         );
         let err = ic("generator = \"evrard\"\nn_particles = 100\nrelax_steps = 5")
             .validate()
             .unwrap_err();
         assert!(
-            err.contains("only read with generator = \"glass\""),
+            err.to_string()
+                .contains("only read with generator = \"glass\""),
             "{err}"
         );
         let err = ic("generator = \"polytrope\"\nn_particles = 100\n\
@@ -303,12 +308,14 @@ mod tests {
         .validate()
         .unwrap_err();
         assert!(
-            err.contains("only read with generator = \"shock_tube\""),
+            err.to_string()
+                .contains("only read with generator = \"shock_tube\""),
             "{err}"
         );
         let err = ic("generator = \"polytrope\"").validate().unwrap_err();
         assert!(
-            err.contains("n_particles is required by generator = \"polytrope\""),
+            err.to_string()
+                .contains("n_particles is required by generator = \"polytrope\""),
             "{err}"
         );
     }
@@ -328,22 +335,24 @@ mod tests {
             .unwrap();
         let err = sedov("relax_steps = 50").validate().unwrap_err();
         assert!(
-            err.contains("only read with positions = \"glass\""),
+            err.to_string()
+                .contains("only read with positions = \"glass\""),
             "{err}"
         );
         let err = sedov("positions = \"glass\"\nrelax_steps = 0")
             .validate()
             .unwrap_err();
-        assert!(err.contains("[1, 100000]"), "{err}");
+        assert!(err.to_string().contains("[1, 100000]"), "{err}");
         let err = sedov("positions = \"glass\"\nboundary = \"open\"")
             .validate()
             .unwrap_err();
-        assert!(err.contains("periodic box"), "{err}");
+        assert!(err.to_string().contains("periodic box"), "{err}");
         let err = ic("generator = \"lattice\"\nn_particles = 8\npositions = \"glass\"")
             .validate()
             .unwrap_err();
         assert!(
-            err.contains("only read with generator = \"sedov\""),
+            err.to_string()
+                .contains("only read with generator = \"sedov\""),
             "{err}"
         );
     }
@@ -375,7 +384,8 @@ mod tests {
         ] {
             let err = bb(extra).validate().unwrap_err();
             assert!(
-                err.starts_with(&format!("initial_conditions.{key}")),
+                err.to_string()
+                    .starts_with(&format!("initial_conditions.{key}")),
                 "{extra}: {err}"
             );
         }
@@ -383,9 +393,10 @@ mod tests {
             .validate()
             .unwrap_err();
         assert!(
-            err.starts_with("initial_conditions.n_particles = 101")
-                && err.contains("must be even")
-                && err.contains("use 100 or 102"),
+            err.to_string()
+                .starts_with("initial_conditions.n_particles = 101")
+                && err.to_string().contains("must be even")
+                && err.to_string().contains("use 100 or 102"),
             "{err}"
         );
         for key in [
@@ -400,7 +411,7 @@ mod tests {
             .validate()
             .unwrap_err();
             assert!(
-                err.contains(&format!(
+                err.to_string().contains(&format!(
                     "{key} is only read with generator = \"boss_bodenheimer\""
                 )),
                 "{err}"

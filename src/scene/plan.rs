@@ -127,7 +127,7 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan> {
     s.initial_conditions.validate().map_err(loc)?;
     s.sph.validate().map_err(loc)?;
     s.output.validate().map_err(loc)?;
-    s.domain.validate().map_err(|e| loc(e.into()))?;
+    s.domain.validate().map_err(loc)?;
     let hydro = match &s.hydro {
         Some(_) => {
             let eos = s.eos.clone().unwrap_or_default().resolve().map_err(loc)?;
@@ -161,7 +161,7 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan> {
     };
     let gravity = match &s.gravity {
         Some(g) => {
-            g.validate(hydro.is_some()).map_err(|e| loc(e.into()))?;
+            g.validate(hydro.is_some()).map_err(loc)?;
             let ic = &s.initial_conditions;
             if ic.generator != Generator::File && ic.periodic() {
                 return Err(loc(
@@ -205,11 +205,7 @@ pub fn resolve_plan(loaded: LoadedScene) -> Result<RunPlan> {
         None => ic.n_particles.expect("validated"),
     };
     let kernel = s.sph.kernel;
-    let n = s
-        .sph
-        .neighbours
-        .resolve(kernel, n_particles)
-        .map_err(|e| loc(e.into()))?;
+    let n = s.sph.neighbours.resolve(kernel, n_particles).map_err(loc)?;
     check_n_fits(n, n_particles, ic).map_err(loc)?;
     let name = s.scene.name.clone().unwrap_or_else(|| {
         loaded

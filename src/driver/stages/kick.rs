@@ -14,6 +14,7 @@ use crate::hydro::switches::morris_monaghan_alpha;
 use crate::integrate::bins::{allowed_bin, bin_for, ticks, woken_end};
 use crate::integrate::leapfrog::{close_kick, cut_step, open_kick};
 use crate::kernel::Kernel;
+use crate::particles::Family;
 use crate::scene::RunPlan;
 use crate::space::Boundary;
 use crate::Result;
@@ -53,11 +54,11 @@ impl KickStage {
             }
             let dt = (p.tick_end[i] - p.tick_begin[i]) as f64 * dt_tick;
             let half = 0.5 * dt;
-            st.viscous_heat += p.mass[i] * p.du_visc[i] * half;
             close_kick(p, i, half, self.energy);
             let Some(visc) = &self.visc else {
                 continue;
             };
+            st.viscous_heat += p.mass[i] * p.du_visc[i] * half;
             if visc.switch == AlphaSwitch::MorrisMonaghan {
                 let (h, c, div_v) = (p.h[i], p.sound_speed[i], p.div_v[i]);
                 p.alpha[i] = morris_monaghan_alpha(p.alpha[i], h, c, div_v, dt, visc);
@@ -99,6 +100,7 @@ fn next_steps(st: &mut State) {
     let own = st.halo.local.clone();
     let (tick, len, dt_tick) = (st.clock.tick, st.clock.len, st.clock.dt_tick());
     let p = &mut st.parts;
+    let gas = p.has(Family::Hydro);
     let mut woken = 0u64;
     for (k, i) in own.enumerate() {
         let dt = st.dt_target[k];
@@ -109,7 +111,9 @@ fn next_steps(st: &mut State) {
             p.tick_end[i] = tick + ticks(bin);
             let half = 0.5 * ticks(bin) as f64 * dt_tick;
             open_kick(p, i, half);
-            st.viscous_heat += p.mass[i] * p.du_visc[i] * half;
+            if gas {
+                st.viscous_heat += p.mass[i] * p.du_visc[i] * half;
+            }
             continue;
         }
         let step = (p.tick_end[i] - p.tick_begin[i]) as f64 * dt_tick;

@@ -138,6 +138,23 @@ impl fmt::Display for DensityError {
 
 impl std::error::Error for DensityError {}
 
+impl From<DensityError> for crate::Error {
+    /// The particle's ID, and the rest of the message.
+    fn from(e: DensityError) -> Self {
+        let id = match e {
+            DensityError::TooFewNeighbours { id, .. } | DensityError::NoConvergence { id, .. } => {
+                id
+            }
+        };
+        let full = e.to_string();
+        let msg = full
+            .strip_prefix(&format!("particle {id}: "))
+            .unwrap_or(&full)
+            .to_string();
+        crate::Error::Particle { id, msg }
+    }
+}
+
 /// Per-particle iteration state.
 #[derive(Debug, Clone, Copy)]
 struct Member {
