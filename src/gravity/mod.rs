@@ -26,7 +26,7 @@
 //! * [`params`]: the `[gravity]` section.
 //!
 //! G is always a parameter (`g_const`), so the same code runs in any units.
-//! The stage of a step is `driver/gravity_stage.rs`; adaptive softening's
+//! The stage of a step is `driver/stages/gravity.rs`; adaptive softening's
 //! correction term (Price & Monaghan 2007) is summed in the velocity-
 //! gradient pass (ζ) and applied in the SPH force loop. Design and figures:
 //! `docs/gravity.md`.

@@ -52,14 +52,18 @@ fn rank_killed_mid_run_stops_the_others_without_a_hang() {
     // Mid-run: a few rows of diagnostics.csv written.
     let marker = out.to_str().unwrap().to_string();
     let deadline = Instant::now() + TIMEOUT;
-    let victim = loop {
+    let (victim, pids) = loop {
         let rows =
             std::fs::read_to_string(out.join("diagnostics.csv")).map_or(0, |t| t.lines().count());
-        let rank1 = processes_with(&marker)
-            .into_iter()
-            .find(|(_, r)| r.as_deref() == Some("1"));
+        let ranks = processes_with(&marker);
+        let rank1 = ranks.iter().find(|(_, r)| r.as_deref() == Some("1"));
         if let (true, Some((pid, _))) = (rows >= 4, rank1) {
-            break pid;
+            let pids: Vec<u32> = ranks
+                .iter()
+                .filter(|(_, r)| r.is_some())
+                .map(|(p, _)| *p)
+                .collect();
+            break (*pid, pids);
         }
         assert!(Instant::now() < deadline, "the run never got going");
         std::thread::sleep(Duration::from_millis(100));
@@ -75,9 +79,15 @@ fn rank_killed_mid_run_stops_the_others_without_a_hang() {
     assert!(!o.status.success());
     let text = format!("{}{}", String::from_utf8_lossy(&o.stdout), stderr(&o));
     // mpiexec (MPICH's hydra) SIGKILLs the other ranks and reports once,
-    // naming the killed process and its signal.
+    // naming a process of the run and the signal: the killed one, or the
+    // rank it SIGKILLed after it when hydra sees that one end first (seen
+    // once on a loaded machine: the report named rank 0's PID).
     assert_eq!(text.matches("BAD TERMINATION").count(), 1, "{text}");
-    assert_names(&text, &[&format!("PID {victim}"), "signal 9"]);
+    assert_names(&text, &["signal 9"]);
+    assert!(
+        pids.iter().any(|p| text.contains(&format!("PID {p} "))),
+        "no PID of the run ({pids:?}, killed {victim}) in: {text}"
+    );
     assert!(!text.contains("panicked"), "{text}");
     let left = processes_with(&marker);
     assert!(left.is_empty(), "still running: {left:?}");
