@@ -121,14 +121,24 @@ pub struct Timers {
 impl Timers {
     /// Starts timing `stage` (inside the stage being timed, if any).
     pub fn start(&mut self, stage: StageId) {
-        self.open.push((stage, Instant::now(), 0.0));
+        self.start_at(stage, Instant::now());
     }
 
     /// Stops timing the innermost stage: its time, less that of the
     /// stages timed inside it, is added to it.
     pub fn stop(&mut self) {
+        self.stop_at(Instant::now());
+    }
+
+    /// [`start`](Self::start) at instant `t0`.
+    fn start_at(&mut self, stage: StageId, t0: Instant) {
+        self.open.push((stage, t0, 0.0));
+    }
+
+    /// [`stop`](Self::stop) at instant `t1`.
+    fn stop_at(&mut self, t1: Instant) {
         let (stage, t0, inner) = self.open.pop().expect("a stage being timed");
-        let elapsed = t0.elapsed().as_secs_f64();
+        let elapsed = (t1 - t0).as_secs_f64();
         if let Some(outer) = self.open.last_mut() {
             outer.2 += elapsed;
         }
@@ -178,17 +188,28 @@ mod tests {
 
     #[test]
     fn inner_stages_count_for_themselves_only() {
+        // Density from 0 to 10 ms, the halo inside it from 2 to 7 ms, the
+        // tree after it from 8 to 9 ms: density keeps 10 − 5 − 1 = 4 ms.
+        let t0 = Instant::now();
+        let ms = |k: u64| t0 + std::time::Duration::from_millis(k);
         let mut t = Timers::default();
-        t.start(StageId::Density);
-        t.start(StageId::Halo);
-        std::thread::sleep(std::time::Duration::from_millis(20));
-        t.stop();
-        t.stop();
-        // All the sleep is the halo's; the density stage kept the rest.
-        assert!(t.get(StageId::Halo) >= 0.02);
-        assert!(t.get(StageId::Density) < t.get(StageId::Halo));
+        t.start_at(StageId::Density, ms(0));
+        t.start_at(StageId::Halo, ms(2));
+        t.stop_at(ms(7));
+        t.start_at(StageId::Tree, ms(8));
+        t.stop_at(ms(9));
+        t.stop_at(ms(10));
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        assert!(
+            close(t.get(StageId::Halo), 5e-3),
+            "{:?}",
+            t.get(StageId::Halo)
+        );
+        assert!(close(t.get(StageId::Tree), 1e-3));
+        assert!(close(t.get(StageId::Density), 4e-3));
+        assert!(close(t.total(), 10e-3));
         let names: Vec<_> = t.stages().map(|(s, _)| s.name()).collect();
-        assert_eq!(names, ["halo", "density"]);
+        assert_eq!(names, ["halo", "tree", "density"]);
     }
 
     #[test]

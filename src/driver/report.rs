@@ -122,7 +122,7 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
         }
         // The sequence's timers, so that every row has the header's
         // columns.
-        for id in self.seq.ids() {
+        for &id in self.seq.ids() {
             row.push((format!("wall_{}", id.name()), st.timers.get(id)));
         }
         row.push(("wall_step".into(), t_step.elapsed().as_secs_f64()));

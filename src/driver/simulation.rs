@@ -65,7 +65,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         let parts = init.parts.with_families(families);
         let mut st = State::new(parts, init.sim_box, comm.size());
         // Every stage has a column from the first row on.
-        for id in seq.ids() {
+        for &id in seq.ids() {
             st.timers.add(id, 0.0);
         }
         Simulation {
@@ -87,17 +87,8 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         self.st.particles()
     }
 
-    /// The state, for a study of it (`crate::study`).
-    pub fn state(&self) -> &State {
-        &self.st
-    }
-
-    /// The context, for a study of the state.
-    pub fn context(&self) -> &Ctx<'a, B> {
-        &self.cx
-    }
-
-    /// The state and the context, for a study that runs stages itself.
+    /// The context and the state, for a study that runs stages itself
+    /// (`crate::study`).
     pub fn parts_mut(&mut self) -> (&Ctx<'a, B>, &mut State) {
         (&self.cx, &mut self.st)
     }

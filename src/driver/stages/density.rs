@@ -34,7 +34,7 @@ pub struct DensityStage<K>(PhantomData<K>);
 /// none.
 pub fn of<K: Kernel, B: Boundary>(plan: &RunPlan) -> Option<super::BoxedStage<K, B>> {
     plan.needs_density()
-        .then(|| Box::new(DensityStage::<K>(PhantomData)) as super::BoxedStage<K, B>)
+        .then(|| Box::new(DensityStage::<K>::new()) as super::BoxedStage<K, B>)
 }
 
 impl<K: Kernel> DensityStage<K> {

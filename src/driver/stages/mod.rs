@@ -67,6 +67,8 @@ pub struct Sequence<K: Kernel, B: Boundary> {
     pub compute: Vec<BoxedStage<K, B>>,
     /// After it: the closing kicks and the next steps.
     pub kick: Option<BoxedStage<K, B>>,
+    /// The timers of the step in the order they first run, then `io`.
+    ids: Vec<StageId>,
 }
 
 impl<K: Kernel, B: Boundary> Sequence<K, B> {
@@ -88,26 +90,27 @@ impl<K: Kernel, B: Boundary> Sequence<K, B> {
         .into_iter()
         .flatten()
         .collect();
-        Sequence {
+        let mut seq = Sequence {
             drift: stepping.then(|| Box::new(drift::DriftStage) as BoxedStage<K, B>),
             compute,
             kick: kick::of(plan),
-        }
-    }
-
-    /// The timers of the step in the order they first run, then `io`.
-    pub fn ids(&self) -> Vec<StageId> {
-        let mut ids = Vec::new();
-        let all = self.drift.iter().chain(&self.compute).chain(&self.kick);
+            ids: Vec::new(),
+        };
+        let all = seq.drift.iter().chain(&seq.compute).chain(&seq.kick);
         for s in all {
             for id in s.inner().iter().copied().chain([s.id()]) {
-                if !ids.contains(&id) {
-                    ids.push(id);
+                if !seq.ids.contains(&id) {
+                    seq.ids.push(id);
                 }
             }
         }
-        ids.push(StageId::Io);
-        ids
+        seq.ids.push(StageId::Io);
+        seq
+    }
+
+    /// The timers of the step in the order they first run, then `io`.
+    pub fn ids(&self) -> &[StageId] {
+        &self.ids
     }
 
     /// Runs the computation's stages, each timed.
@@ -135,5 +138,7 @@ pub fn timed<K: Kernel, B: Boundary>(
 /// check` lists them).
 pub fn pipeline(plan: &RunPlan) -> Vec<StageId> {
     // The list does not depend on the kernel or the boundary.
-    Sequence::<crate::kernel::WendlandC4, crate::space::Open>::of(plan).ids()
+    Sequence::<crate::kernel::WendlandC4, crate::space::Open>::of(plan)
+        .ids()
+        .to_vec()
 }
