@@ -130,9 +130,9 @@ def test_collapse_maps_of_a_wendland_c6_run_use_c6(tmp_path):
         assert snap["kernel"] == name
         sigma, ext = ac.column_density_map(snap, "z", pixels, extent)
         area = (ext[1] - ext[0]) * (ext[3] - ext[2]) / sigma.size
-        assert sigma.sum() * area == pytest.approx(m, rel=1e-5)   # measured 2.5e-7
+        assert sigma.sum() * area == pytest.approx(m, rel=7.5e-7)   # measured 2.0e-7 (C4), 2.5e-7 (C6)
         centre = sigma[pixels // 2, pixels // 2]
-        assert centre == pytest.approx(m * f0[name] / H ** 2, rel=1e-6)   # measured 1.2e-7
+        assert centre == pytest.approx(m * f0[name] / H ** 2, rel=3.6e-7)   # measured 9.5e-8 (C4), 1.2e-7 (C6)
         maps[name] = sigma
     c4, c6 = (maps[k][pixels // 2, pixels // 2] for k in ("wendland_c4", "wendland_c6"))
     assert c6 / c4 == pytest.approx(f0["wendland_c6"] / f0["wendland_c4"], rel=1e-4)
