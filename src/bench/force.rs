@@ -93,19 +93,28 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<()> {
             .sum();
         let search_s = t.elapsed().as_secs_f64();
         assert!(found > 0);
-        let t = Instant::now();
-        let out = hydro_forces::<WendlandC4, _, NoCorrection>(
-            &bnd,
-            &p,
-            &groups,
-            &all,
-            &scatter,
-            &visc,
-            0.0,
-            &[],
-            &(),
-        );
-        let force_s = t.elapsed().as_secs_f64();
+        // Best of three: the machine drifts and other jobs share it.
+        let mut force_s = f64::INFINITY;
+        let mut out = Vec::new();
+        let rounds: usize = std::env::var("CONSPH_BENCH_ROUNDS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(3);
+        for _ in 0..rounds {
+            let t = Instant::now();
+            out = hydro_forces::<WendlandC4, _, NoCorrection>(
+                &bnd,
+                &p,
+                &groups,
+                &all,
+                &scatter,
+                &visc,
+                0.0,
+                &[],
+                &(),
+            );
+            force_s = force_s.min(t.elapsed().as_secs_f64());
+        }
         let pairs: u64 = out.iter().map(|f| f.pairs as u64).sum();
         println!(
             "{:>6} {:>9.3} {:>12.3e} {:>9.1}% {:>10.3} {:>12.1}",

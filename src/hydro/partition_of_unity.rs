@@ -160,19 +160,22 @@ fn group_moments<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool>(
     if VEL {
         cand.fill_velocities(&p.vel, &p.mass);
     }
-    g.range()
-        .map(|i| {
-            if !active[i] {
-                return Moments::default();
-            }
-            let (x, v, h) = (p.pos[i], p.vel[i], p.h[i]);
-            if bnd.contains_ball(x, h) {
-                moments::<K, Open, VEL, ZETA>(&Open, x, v, h, cand, scratch, soft)
-            } else {
-                moments::<K, B, VEL, ZETA>(bnd, x, v, h, cand, scratch, soft)
-            }
-        })
-        .collect()
+    // A plain loop, so that `moments` inlines into the caller's AVX2 build
+    // (an iterator adapter's closure would stay in the baseline build).
+    let mut out = Vec::with_capacity(g.range().len());
+    for i in g.range() {
+        if !active[i] {
+            out.push(Moments::default());
+            continue;
+        }
+        let (x, v, h) = (p.pos[i], p.vel[i], p.h[i]);
+        out.push(if bnd.contains_ball(x, h) {
+            moments::<K, Open, VEL, ZETA>(&Open, x, v, h, cand, scratch, soft)
+        } else {
+            moments::<K, B, VEL, ZETA>(bnd, x, v, h, cand, scratch, soft)
+        });
+    }
+    out
 }
 
 /// The moments of the members of `groups` (in group order) that are

@@ -28,6 +28,7 @@
 //! with r_ab < max(H_a, H_b) ([`ScatterTree`]), in index order.
 
 mod params;
+mod plain;
 
 pub use params::{AlphaSwitch, ViscosityParams};
 
@@ -60,27 +61,18 @@ pub struct ForceOut {
     pub pairs: u32,
 }
 
-/// Neighbour fields, gathered per group as structure of arrays.
+/// The fields of the neighbours b that the force loops read, as structure
+/// of arrays: per candidate in [`Gathered`], per pair in the dense loop's
+/// buffer.
 #[derive(Debug, Default, Clone)]
-struct Gathered {
-    idx: Vec<u32>,
-    x: [Vec<f64>; 3],
+struct Fields {
     v: [Vec<f64>; 3],
     m: Vec<f64>,
-    /// H², 1/H and σ/H⁵ of each candidate.
-    h2: Vec<f64>,
+    /// 1/H and σ/H⁵.
     inv_h: Vec<f64>,
     norm: Vec<f64>,
     /// f (P / ρ² + G ζ / 2), the factor of the acceleration.
     pf: Vec<f64>,
-    /// f P / ρ² and f G ζ / 2 apart, the two parts of `pf` (filled only
-    /// for a matrix correction with adaptive softening, whose corrected
-    /// gradients act on the first but not on the second).
-    pt: Vec<f64>,
-    zf: Vec<f64>,
-    /// The correction's operator of each candidate (`FLAG + C::WIDTH`
-    /// floats), when the scheme reads b's.
-    corr: Vec<f64>,
     c: Vec<f64>,
     rho: Vec<f64>,
     alpha: Vec<f64>,
@@ -89,8 +81,44 @@ struct Gathered {
     p: Vec<f64>,
 }
 
+/// Neighbour fields, gathered per group as structure of arrays.
+#[derive(Debug, Default, Clone)]
+struct Gathered {
+    idx: Vec<u32>,
+    x: [Vec<f64>; 3],
+    /// H² of each candidate.
+    h2: Vec<f64>,
+    f: Fields,
+    /// f P / ρ² and f G ζ / 2 apart, the two parts of `pf` (filled only
+    /// for a matrix correction with adaptive softening, whose corrected
+    /// gradients act on the first but not on the second).
+    pt: Vec<f64>,
+    zf: Vec<f64>,
+    /// The correction's operator of each candidate (`FLAG + C::WIDTH`
+    /// floats), when the scheme reads b's.
+    corr: Vec<f64>,
+}
+
+/// H², 1/H and σ/H⁵ of every particle of the store, computed once per
+/// loop rather than once per group that reads the particle.
+struct Support {
+    h2: Vec<f64>,
+    inv_h: Vec<f64>,
+    norm: Vec<f64>,
+}
+
+impl Support {
+    fn of<K: Kernel>(p: &Particles) -> Support {
+        Support {
+            h2: p.h.par_iter().map(|h| h * h).collect(),
+            inv_h: p.h.par_iter().map(|h| 1.0 / h).collect(),
+            norm: p.h.par_iter().map(|h| K::SIGMA / h.powi(5)).collect(),
+        }
+    }
+}
+
 impl Gathered {
-    fn fill(&mut self, p: &Particles, pf: &[f64], sigma: f64) {
+    fn fill(&mut self, p: &Particles, pf: &[f64], support: &Support) {
         let n = self.idx.len();
         macro_rules! refill {
             ($dst:expr, $f:expr) => {{
@@ -103,19 +131,20 @@ impl Gathered {
         }
         for d in 0..3 {
             refill!(self.x[d], |i: usize| p.pos[i][d]);
-            refill!(self.v[d], |i: usize| p.vel[i][d]);
+            refill!(self.f.v[d], |i: usize| p.vel[i][d]);
         }
-        refill!(self.m, |i: usize| p.mass[i]);
-        refill!(self.h2, |i: usize| p.h[i] * p.h[i]);
-        refill!(self.inv_h, |i: usize| 1.0 / p.h[i]);
-        refill!(self.norm, |i: usize| sigma / p.h[i].powi(5));
-        refill!(self.pf, |i: usize| pf[i]);
-        refill!(self.c, |i: usize| p.sound_speed[i]);
-        refill!(self.rho, |i: usize| p.rho[i]);
-        refill!(self.alpha, |i: usize| p.alpha[i]);
-        refill!(self.bal, |i: usize| p.balsara[i]);
-        refill!(self.u, |i: usize| p.u[i]);
-        refill!(self.p, |i: usize| p.pressure[i]);
+        refill!(self.h2, |i: usize| support.h2[i]);
+        let f = &mut self.f;
+        refill!(f.m, |i: usize| p.mass[i]);
+        refill!(f.inv_h, |i: usize| support.inv_h[i]);
+        refill!(f.norm, |i: usize| support.norm[i]);
+        refill!(f.pf, |i: usize| pf[i]);
+        refill!(f.c, |i: usize| p.sound_speed[i]);
+        refill!(f.rho, |i: usize| p.rho[i]);
+        refill!(f.alpha, |i: usize| p.alpha[i]);
+        refill!(f.bal, |i: usize| p.balsara[i]);
+        refill!(f.u, |i: usize| p.u[i]);
+        refill!(f.p, |i: usize| p.pressure[i]);
     }
 
     /// The candidates' f P / ρ² (`pt`) and f G ζ / 2 (`zf`) apart.
@@ -181,53 +210,66 @@ pub fn hydro_forces<K: Kernel, B: Boundary, C: Correction>(
             .collect(),
         false => Vec::new(),
     };
+    let support = Support::of::<K>(parts);
     let per_group: Vec<Vec<ForceOut>> = groups
         .par_iter()
-        .map_init(Gathered::default, |gath, g| {
-            if !g.range().any(|i| active[i]) {
+        .map_init(
+            Default::default,
+            |(gath, buf): &mut (Gathered, plain::PairBuf), g| {
+                if !g.range().any(|i| active[i]) {
+                    progress.advance(g.range().len() as u64);
+                    return vec![ForceOut::default(); g.range().len()];
+                }
+                let g_hmax = g
+                    .range()
+                    .filter(|&i| active[i])
+                    .map(|i| parts.h[i])
+                    .fold(0.0, f64::max);
+                gath.idx.clear();
+                tree.candidates(bnd, g, g_hmax, &parts.pos, &parts.h, &mut gath.idx);
+                gath.fill(parts, pf, &support);
+                if C::WIDTH > 0 && C::CONSERVATIVE {
+                    gath.fill_corrections(corr, stride);
+                }
+                if !zf.is_empty() {
+                    gath.fill_apart(&pt, &zf);
+                }
+                // A plain loop inside the closure, so that the pair loops inline
+                // into its AVX2 build (an iterator adapter's own closures would
+                // stay in the baseline build).
+                let mut out = Vec::with_capacity(g.range().len());
+                crate::simd::best(
+                    #[inline(always)]
+                    || {
+                        for a in g.range() {
+                            out.push(match active[a] {
+                                true if C::WIDTH == 0 && visc.conductivity > 0.0 => {
+                                    plain::particle_force::<K, B, true>(
+                                        bnd, parts, &pt, pf, a, gath, visc, buf,
+                                    )
+                                }
+                                true if C::WIDTH == 0 => plain::particle_force::<K, B, false>(
+                                    bnd, parts, &pt, pf, a, gath, visc, buf,
+                                ),
+                                true => corrected_force::<K, B, C>(
+                                    bnd,
+                                    parts,
+                                    &pt,
+                                    &corr[a * stride..(a + 1) * stride],
+                                    a,
+                                    gath,
+                                    visc,
+                                    &zf,
+                                ),
+                                false => ForceOut::default(),
+                            });
+                        }
+                    },
+                );
                 progress.advance(g.range().len() as u64);
-                return vec![ForceOut::default(); g.range().len()];
-            }
-            let g_hmax = g
-                .range()
-                .filter(|&i| active[i])
-                .map(|i| parts.h[i])
-                .fold(0.0, f64::max);
-            gath.idx.clear();
-            tree.candidates(bnd, g, g_hmax, &parts.pos, &parts.h, &mut gath.idx);
-            gath.fill(parts, pf, K::SIGMA);
-            if C::WIDTH > 0 && C::CONSERVATIVE {
-                gath.fill_corrections(corr, stride);
-            }
-            if !zf.is_empty() {
-                gath.fill_apart(&pt, &zf);
-            }
-            let out = crate::simd::best(
-                #[inline(always)]
-                || {
-                    g.range()
-                        .map(|a| match active[a] {
-                            true if C::WIDTH == 0 => {
-                                particle_force::<K, B>(bnd, parts, &pt, pf, a, gath, visc)
-                            }
-                            true => corrected_force::<K, B, C>(
-                                bnd,
-                                parts,
-                                &pt,
-                                &corr[a * stride..(a + 1) * stride],
-                                a,
-                                gath,
-                                visc,
-                                &zf,
-                            ),
-                            false => ForceOut::default(),
-                        })
-                        .collect()
-                },
-            );
-            progress.advance(g.range().len() as u64);
-            out
-        })
+                out
+            },
+        )
         .collect();
     per_group.into_iter().flatten().collect()
 }
@@ -235,90 +277,6 @@ pub fn hydro_forces<K: Kernel, B: Boundary, C: Correction>(
 /// Lanes of the pair sums (fixed, so the order does not depend on the
 /// machine).
 const LANES: usize = 4;
-
-/// The uncorrected force loop of particle a (the equations of the module
-/// doc).
-#[inline(always)]
-fn particle_force<K: Kernel, B: Boundary>(
-    bnd: &B,
-    p: &Particles,
-    pt: &[f64],
-    pf: &[f64],
-    a: usize,
-    g: &Gathered,
-    visc: &ViscosityParams,
-) -> ForceOut {
-    let xa = p.pos[a];
-    let va = p.vel[a];
-    let (ha, pta, pfa, ca, rhoa) = (p.h[a], pt[a], pf[a], p.sound_speed[a], p.rho[a]);
-    let (alpha_a, bal_a, ua, pa) = (p.alpha[a], p.balsara[a], p.u[a], p.pressure[a]);
-    let ha2 = ha * ha;
-    let inv_ha = 1.0 / ha;
-    // The same expressions as the candidates' (`Gathered::fill`), so that a
-    // pair sees the same kernel values from both ends.
-    let norm_a = K::SIGMA / ha.powi(5);
-    let (beta, alpha_u) = (visc.beta, visc.conductivity);
-    let mut acc = [[0.0; LANES]; 3];
-    let mut du = [0.0; LANES];
-    let mut dq = [0.0; LANES];
-    let mut vsig = [2.0 * ca; LANES];
-    let mut pairs = 0u32;
-    let n = g.idx.len();
-    // The lane of a pair is its rank among the pairs that contribute, not
-    // its place among the candidates: the candidate superset differs
-    // between rank counts, the pairs do not.
-    for j in 0..n {
-        let dx = bnd.separation(xa[0] - g.x[0][j], 0);
-        let dy = bnd.separation(xa[1] - g.x[1][j], 1);
-        let dz = bnd.separation(xa[2] - g.x[2][j], 2);
-        let r2 = dx * dx + dy * dy + dz * dz;
-        if r2 >= ha2.max(g.h2[j]) || g.idx[j] as usize == a {
-            continue;
-        }
-        let l = pairs as usize % LANES;
-        pairs += 1;
-        let r = r2.sqrt();
-        let dwa = norm_a * K::df_over_q((r * inv_ha).min(1.0));
-        let dwb = g.norm[j] * K::df_over_q((r * g.inv_h[j]).min(1.0));
-        let m = g.m[j];
-        let (dvx, dvy, dvz) = (va[0] - g.v[0][j], va[1] - g.v[1][j], va[2] - g.v[2][j]);
-        let vdx = dvx * dx + dvy * dy + dvz * dz;
-        let mut fp = pfa * dwa + g.pf[j] * dwb;
-        let mut e = pta * vdx * dwa;
-        let dwbar = 0.5 * (dwa + dwb);
-        let rho_bar = 0.5 * (rhoa + g.rho[j]);
-        let cc = ca + g.c[j];
-        if vdx < 0.0 {
-            let w = vdx / r;
-            let vs = cc - beta * w;
-            let alpha = 0.25 * (alpha_a + g.alpha[j]) * (bal_a + g.bal[j]);
-            let pi = -0.5 * alpha * vs * w / rho_bar;
-            fp += pi * dwbar;
-            let q = 0.5 * pi * dwbar * vdx;
-            e += q;
-            dq[l] += m * q;
-            vsig[l] = vsig[l].max(vs);
-        } else {
-            vsig[l] = vsig[l].max(cc);
-        }
-        if alpha_u > 0.0 {
-            let vu = ((pa - g.p[j]).abs() / rho_bar).sqrt();
-            e += alpha_u * vu * (ua - g.u[j]) / rho_bar * dwbar * r;
-        }
-        acc[0][l] -= m * fp * dx;
-        acc[1][l] -= m * fp * dy;
-        acc[2][l] -= m * fp * dz;
-        du[l] += m * e;
-    }
-    let sum = |v: [f64; LANES]| (v[0] + v[1]) + (v[2] + v[3]);
-    ForceOut {
-        acc: [sum(acc[0]), sum(acc[1]), sum(acc[2])],
-        du_dt: sum(du),
-        du_visc: sum(dq),
-        v_sig: vsig.iter().copied().fold(0.0, f64::max),
-        pairs,
-    }
-}
 
 /// The force loop of particle a with a matrix correction `C` whose
 /// operator for a is `da` (flag first). The kernel gradients of the
@@ -399,10 +357,14 @@ fn corrected_force<K: Kernel, B: Boundary, C: Correction>(
         pairs += 1;
         let r = r2.sqrt();
         let dwa = norm_a * K::df_over_q((r * inv_ha).min(1.0));
-        let dwb = g.norm[j] * K::df_over_q((r * g.inv_h[j]).min(1.0));
-        let m = g.m[j];
+        let dwb = g.f.norm[j] * K::df_over_q((r * g.f.inv_h[j]).min(1.0));
+        let m = g.f.m[j];
         let s = [dx, dy, dz];
-        let (dvx, dvy, dvz) = (va[0] - g.v[0][j], va[1] - g.v[1][j], va[2] - g.v[2][j]);
+        let (dvx, dvy, dvz) = (
+            va[0] - g.f.v[0][j],
+            va[1] - g.f.v[1][j],
+            va[2] - g.f.v[2][j],
+        );
         let vdx = dvx * dx + dvy * dy + dvz * dz;
         // Ĝ_ab: zero beyond H_a, where W(H_a) and its derivatives vanish.
         let ga = match a_ok {
@@ -413,8 +375,8 @@ fn corrected_force<K: Kernel, B: Boundary, C: Correction>(
             false => s.map(|x| dwa * x),
         };
         let dwbar = 0.5 * (dwa + dwb);
-        let rho_bar = 0.5 * (rhoa + g.rho[j]);
-        let cc = ca + g.c[j];
+        let rho_bar = 0.5 * (rhoa + g.f.rho[j]);
+        let cc = ca + g.f.c[j];
         // Force per m_b (acc −= m_b f), and du/dt per m_b.
         let mut f = [0.0; 3];
         let mut e;
@@ -422,12 +384,12 @@ fn corrected_force<K: Kernel, B: Boundary, C: Correction>(
             let db = &g.corr[j * stride..(j + 1) * stride];
             let gb = match db[0] == 1.0 {
                 true => {
-                    let pb = pair_of(s, r, g.inv_h[j], g.norm[j], dwb);
+                    let pb = pair_of(s, r, g.f.inv_h[j], g.f.norm[j], dwb);
                     C::gradient(&db[FLAG..], &pb).map(|x| -x)
                 }
                 false => s.map(|x| dwb * x),
             };
-            let ptb = if zeta { g.pt[j] } else { g.pf[j] };
+            let ptb = if zeta { g.pt[j] } else { g.f.pf[j] };
             for k in 0..3 {
                 f[k] = pta * ga[k] + ptb * gb[k];
             }
@@ -437,12 +399,12 @@ fn corrected_force<K: Kernel, B: Boundary, C: Correction>(
             // Ĝ_a applied to b's kernel values.
             let gb = match a_ok {
                 true => {
-                    let pb = pair_of([-dx, -dy, -dz], r, g.inv_h[j], g.norm[j], dwb);
+                    let pb = pair_of([-dx, -dy, -dz], r, g.f.inv_h[j], g.f.norm[j], dwb);
                     C::gradient(&da[FLAG..], &pb)
                 }
                 false => s.map(|x| dwb * x),
             };
-            let ptb = if zeta { g.pt[j] } else { g.pf[j] };
+            let ptb = if zeta { g.pt[j] } else { g.f.pf[j] };
             for k in 0..3 {
                 f[k] = pta * ga[k] + ptb * gb[k];
             }
@@ -457,7 +419,7 @@ fn corrected_force<K: Kernel, B: Boundary, C: Correction>(
         if vdx < 0.0 {
             let w = vdx / r;
             let vs = cc - beta * w;
-            let alpha = 0.25 * (alpha_a + g.alpha[j]) * (bal_a + g.bal[j]);
+            let alpha = 0.25 * (alpha_a + g.f.alpha[j]) * (bal_a + g.f.bal[j]);
             let pi = -0.5 * alpha * vs * w / rho_bar;
             for k in 0..3 {
                 f[k] += pi * dwbar * s[k];
@@ -470,8 +432,8 @@ fn corrected_force<K: Kernel, B: Boundary, C: Correction>(
             vsig[l] = vsig[l].max(cc);
         }
         if alpha_u > 0.0 {
-            let vu = ((pa - g.p[j]).abs() / rho_bar).sqrt();
-            e += alpha_u * vu * (ua - g.u[j]) / rho_bar * dwbar * r;
+            let vu = ((pa - g.f.p[j]).abs() / rho_bar).sqrt();
+            e += alpha_u * vu * (ua - g.f.u[j]) / rho_bar * dwbar * r;
         }
         for k in 0..3 {
             acc[k][l] -= m * f[k];
