@@ -15,7 +15,7 @@ from consph.validation import sod
 
 #: The script of this checkout (python/tests/ -> ../..), run as a program.
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "bench" / "bench_reference.py"
-FIELDS = ("wall", "updates", "us_per_update", "step_us_per_update", "loop_pairs_per_s_core",
+FIELDS = ("wall", "cpu", "updates", "us_per_update", "step_us_per_update", "loop_pairs_per_s_core",
           "force_pairs_per_s_core_min", "h_iterations", "step_seconds", "l1",
           "ratio_us", "ratio_updates", "ratio_l1")
 

@@ -4,7 +4,9 @@
 Runs each row with the built binary on 1 rank x 2 threads (``--threads``)
 and prints per row:
 
-- wall: this script's clock around the run, the best of ``--repeat``;
+- wall: this script's clock around the run, the best of ``--repeat``; and
+  the run's cpu seconds (user + system): cpu / wall well below the threads
+  says the machine was not quiet;
 - updates: the sum of ``n_active`` over the steps of diagnostics.csv, the
   initial state's computation left out (``consph.diag.particle_updates``);
 - us per update: wall / updates; and over the steps alone (their
@@ -74,10 +76,11 @@ import csv
 import math
 import os
 import re
+import resource
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 from consph import tools as ct
@@ -119,7 +122,6 @@ class Row:
     target_us: float
     sod: bool = True
     fixed_dt: float | None = None
-    extra: dict = field(default_factory=dict)
 
 
 ROWS = {
@@ -130,8 +132,8 @@ ROWS = {
     "sod400": Row("sod400", "Sod, n = 400, to t = 0.05", SOD, 104976, 0.05,
                   {"sph.neighbours.n": 400}, 9.63, 1.73e6, 16.6, None, 4.8),
     "evrard": Row("evrard", "Evrard, 20k, 40 global steps of 1e-3, gravity", EVRARD, 20000,
-                  0.04, {"sph.neighbours.n": 100, "time.stepping": "global"}, 11.0, None, None, None, 6.0,
-                  sod=False, fixed_dt=1e-3),
+                  0.04, {"sph.neighbours.n": 100, "time.stepping": "global"}, 11.0, None,
+                  None, None, 6.0, sod=False, fixed_dt=1e-3),
 }
 
 
@@ -163,15 +165,24 @@ def overrides(row: Row, quick: bool, max_dt: float | None) -> dict:
 def run_once(row: Row, out: Path, sets: dict, threads: int, binary) -> dict:
     """One run of *row* into *out*: wall seconds and the printed h solve."""
     argv = ct.command("run", row.scene, out, sets, threads=threads, binary=binary)
+    cpu0 = children_cpu()
     start = time.perf_counter()
     proc = ct.call(argv, timeout=ct.SCRIPT_TIMEOUT)
     wall = time.perf_counter() - start
+    cpu = children_cpu() - cpu0
     if proc.returncode != 0:
         raise ct.ConsphError(f"consph failed (exit {proc.returncode}): {' '.join(argv)}\n"
                              f"{proc.stderr.strip()}", argv=argv, returncode=proc.returncode,
                              stderr=proc.stderr, stdout=proc.stdout)
     found = H_SOLVE.search(proc.stderr + proc.stdout)
-    return {"wall": wall, "h_iterations": float(found.group(1)) if found else math.nan}
+    return {"wall": wall, "cpu": cpu,
+            "h_iterations": float(found.group(1)) if found else math.nan}
+
+
+def children_cpu() -> float:
+    """User + system seconds of the finished child processes."""
+    use = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return use.ru_utime + use.ru_stime
 
 
 def measure(row: Row, out: Path, sets: dict, threads: int, binary, repeat: int) -> dict:
@@ -197,6 +208,7 @@ def measure(row: Row, out: Path, sets: dict, threads: int, binary, repeat: int) 
         "threads": threads,
         "wall": best["wall"],
         "walls": " ".join(f"{r['wall']:.2f}" for r, _ in runs),
+        "cpu": best["cpu"],
         "steps": len(steps),
         "updates": updates,
         "us_per_update": 1e6 * best["wall"] / updates,
@@ -233,7 +245,8 @@ def report(row: Row, r: dict, quick: bool) -> str:
              f"{r['particles']} particles, n = {r['n']:g}, to t = {r['end']:g}, "
              f"max_dt {r['max_dt']:g}, "
              f"{r['threads']} thread(s)",
-             f"  wall {r['wall']:.2f} s (runs: {r['walls']}), {r['steps']} steps, "
+             f"  wall {r['wall']:.2f} s (runs: {r['walls']}; cpu {r['cpu']:.2f} s, "
+             f"{r['cpu'] / r['wall']:.2f} cores busy), {r['steps']} steps, "
              f"{r['updates']:.4g} updates, {r['us_per_update']:.3f} us per update "
              f"(target {r['target_us']:g}: {met}; {r['step_us_per_update']:.3f} over the "
              f"steps alone)",
@@ -251,6 +264,20 @@ def report(row: Row, r: dict, quick: bool) -> str:
     if math.isfinite(r["ref_l1"]):
         ref.append(f"L1 {r['ref_l1']:g} (x{r['ratio_l1']:.2f})")
     lines.append("  reference: " + ", ".join(ref) + " (consph / reference in brackets)")
+    return "\n".join(lines)
+
+
+def table(results: list) -> str:
+    """The rows side by side, as the issue's table (Markdown)."""
+    fmt = lambda v, f: "-" if not math.isfinite(v) else format(v, f)  # noqa: E731
+    lines = ["| row | us/update (reference, x) | target | updates (reference, x) | L1 "
+             "(reference) | wall s |", "|---|---|---|---|---|---|"]
+    for r in results:
+        lines.append(
+            f"| {r['row']} | {r['us_per_update']:.3g} ({r['ref_us']:g}, x{r['ratio_us']:.2f}) "
+            f"| {r['target_us']:g} | {r['updates']:.3g} ({fmt(r['ref_updates'], '.3g')}, "
+            f"x{fmt(r['ratio_updates'], '.2f')}) | {fmt(r['l1'], '.4f')} "
+            f"({fmt(r['ref_l1'], 'g')}) | {r['wall']:.1f} |")
     return "\n".join(lines)
 
 
@@ -286,6 +313,7 @@ def main() -> int:
         r = measure(row, base, sets, a.threads, binary, a.repeat)
         results.append(r)
         print(report(row, r, a.quick), flush=True)
+    print(table(results))
     if a.csv:
         with open(a.csv, "w", newline="") as fh:
             w = csv.DictWriter(fh, fieldnames=list(results[0]))
