@@ -14,16 +14,26 @@ pub struct Work {
     pub imbalance: f64,
     /// Ghosts held, summed over ranks.
     pub ghosts: u64,
+    /// Ghosts held by the rank that holds the most.
+    pub ghosts_max: u64,
     /// Halo builds in the h solve (1 unless H outgrew the halo).
     pub halo_rounds: u64,
     /// Particles that changed rank.
     pub migrated: u64,
     /// Bytes sent between ranks (migration, halos, refreshes, tables).
     pub bytes_sent: u64,
+    /// Bytes sent by the rank that sent the most.
+    pub bytes_sent_max: u64,
+    /// Tree nodes of the essential trees sent to other ranks, all ranks.
+    pub exported_nodes: u64,
+    /// Particles of the essential trees sent to other ranks, all ranks.
+    pub exported_particles: u64,
 }
 
 /// The columns of docs/design.md §5, then those of the decomposition
-/// (`gravity_interactions`, `imbalance`, `ghosts`, `halo_rounds`, `migrated`, `bytes_sent`),
+/// (`gravity_interactions`, `imbalance`, `ghosts`, `halo_rounds`, `migrated`, `bytes_sent`,
+/// then the per-rank maxima `ghosts_max`, `bytes_sent_max` and the essential
+/// trees' `exported_nodes`, `exported_particles`),
 /// `min_separation` (the pairing diagnostic) and `synchronised` (1 where
 /// every particle's step ended, 0 elsewhere), before the timers. Where the
 /// particles are not `synchronised`, `e_pot` and `e_tot` are NaN: the
@@ -42,7 +52,7 @@ pub fn diagnostics_row(
         true => (c.e_pot, c.e_tot()),
         false => (f64::NAN, f64::NAN),
     };
-    let cols: [(&str, f64); 35] = [
+    let cols: [(&str, f64); 39] = [
         ("step", step as f64),
         ("time", time),
         ("dt", dt),
@@ -76,6 +86,10 @@ pub fn diagnostics_row(
         ("halo_rounds", w.halo_rounds as f64),
         ("migrated", w.migrated as f64),
         ("bytes_sent", w.bytes_sent as f64),
+        ("ghosts_max", w.ghosts_max as f64),
+        ("bytes_sent_max", w.bytes_sent_max as f64),
+        ("exported_nodes", w.exported_nodes as f64),
+        ("exported_particles", w.exported_particles as f64),
         ("min_separation", p.min_separation),
         ("synchronised", synchronised as u8 as f64),
     ];

@@ -40,14 +40,22 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
         let imbalance = comm.max_u64(c.work + c.gravity) as f64 / mean_work.max(1.0);
         st.block_work += c.work + c.gravity;
         let traffic = st.scratch.traffic;
+        let (ghosts, bytes) = (
+            st.halo.n_ghosts() as u64,
+            comm.bytes_sent() - traffic.bytes_before,
+        );
         let work = Work {
             pair_interactions,
             gravity_interactions,
             imbalance,
-            ghosts: comm.sum_u64(st.halo.n_ghosts() as u64),
+            ghosts: comm.sum_u64(ghosts),
+            ghosts_max: comm.max_u64(ghosts),
             halo_rounds: traffic.halo_rounds,
             migrated: comm.sum_u64(traffic.migrated),
-            bytes_sent: comm.sum_u64(comm.bytes_sent() - traffic.bytes_before),
+            bytes_sent: comm.sum_u64(bytes),
+            bytes_sent_max: comm.max_u64(bytes),
+            exported_nodes: comm.sum_u64(traffic.exported_nodes),
+            exported_particles: comm.sum_u64(traffic.exported_particles),
         };
         if let Some(index) = snapshot {
             self.write_snapshot(index)?;

@@ -160,6 +160,10 @@ pub struct Traffic {
     pub halo_rounds: u64,
     /// This rank's bytes sent before the step.
     pub bytes_before: u64,
+    /// Tree nodes this rank's essential trees sent to other ranks.
+    pub exported_nodes: u64,
+    /// Particles this rank's essential trees sent to other ranks.
+    pub exported_particles: u64,
 }
 
 impl State {

@@ -20,6 +20,17 @@ use crate::comm::Comm;
 use crate::kernel::Kernel;
 use crate::math::Vec3;
 
+/// What one rank's essential trees sent to the other ranks: nodes and
+/// particles summed over the destinations (counts for the decomposition's
+/// diagnostics; they change no result).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Exported {
+    /// Tree nodes exported (moments, and the opened nodes' headers).
+    pub nodes: u64,
+    /// Particles of opened leaves exported.
+    pub particles: u64,
+}
+
 /// The field at this rank's particles from every rank's: this rank's tree
 /// walked in full, then the essential trees of the other ranks in rank
 /// order, one walk per group of targets ([`field_grouped`]). `a_old` is
@@ -35,6 +46,8 @@ use crate::math::Vec3;
 /// part in every collective). Entries of inactive particles are zero
 /// acceleration, potential and interactions. With `None` every particle
 /// is a target, as if every flag were set, to the bit.
+///
+/// Also returns what this rank exported ([`Exported`]; zero on one rank).
 #[allow(clippy::too_many_arguments)]
 pub fn tree_field<K: Kernel>(
     comm: &Comm,
@@ -45,7 +58,7 @@ pub fn tree_field<K: Kernel>(
     opening: Opening,
     g_const: f64,
     active: Option<&[bool]>,
-) -> Field {
+) -> (Field, Exported) {
     if let Some(a) = active {
         assert_eq!(
             a.len(),
@@ -55,6 +68,7 @@ pub fn tree_field<K: Kernel>(
     }
     let local = Octree::build(pos, mass, eps);
     let mut trees = vec![local];
+    let mut counts = Exported::default();
     if comm.size() > 1 {
         let mine = TargetBox::to_words(&target_boxes(&trees[0], a_old, active));
         let boxes = comm.all_gather_u64(&mine);
@@ -68,6 +82,11 @@ pub fn tree_field<K: Kernel>(
                 false => export(&trees[0], &TargetBox::from_words(w), opening, g_const),
             })
             .collect();
+        // Each export begins with its node and particle counts.
+        for w in sends.iter().filter(|w| !w.is_empty()) {
+            counts.nodes += w[0];
+            counts.particles += w[1];
+        }
         let received = comm.all_to_all_u64(&sends);
         for (r, words) in received.iter().enumerate() {
             if r != me && !words.is_empty() {
@@ -76,7 +95,8 @@ pub fn tree_field<K: Kernel>(
         }
     }
     let refs: Vec<&Octree> = trees.iter().collect();
-    field_grouped::<K>(&trees[0], &refs, opening, a_old, g_const, active)
+    let field = field_grouped::<K>(&trees[0], &refs, opening, a_old, g_const, active);
+    (field, counts)
 }
 
 /// Direct summation at this rank's particles over every rank's, in global

@@ -45,7 +45,7 @@ pub mod walk;
 mod tests;
 
 pub use direct::{direct_sum, direct_sum_at, potential_energy};
-pub use distributed::{direct_field, tree_field};
+pub use distributed::{direct_field, tree_field, Exported};
 pub use group_walk::{field_grouped, GROUP_SIZE};
 pub use octree::{Node, Octree, DEFAULT_LEAF_SIZE};
 pub use params::{GravityParams, OpeningKind, SofteningKind, SolverKind};

@@ -14,7 +14,9 @@
 use super::Stage;
 use crate::diagnostics::StageId;
 use crate::driver::{Ctx, State};
-use crate::gravity::{direct_field, tree_field, Field, Opening, SofteningKind, SolverKind};
+use crate::gravity::{
+    direct_field, tree_field, Exported, Field, Opening, SofteningKind, SolverKind,
+};
 use crate::kernel::Kernel;
 use crate::math::norm;
 use crate::scene::{GravityPlan, RunPlan};
@@ -60,20 +62,29 @@ impl<K: Kernel, B: Boundary> Stage<K, B> for GravityStage<K> {
         let (g, comm) = (grav.g_const, cx.comm);
         let opening = grav.params.opening_criterion();
         let targets = Some(active);
+        // What the essential trees sent (both passes of the first step).
+        let mut sent = Exported::default();
         let field: Field = match grav.params.solver {
             SolverKind::Direct => direct_field::<K>(comm, pos, mass, &eps, g, targets),
             SolverKind::Tree => {
+                let tree = |a_old: Option<&[f64]>, sent: &mut Exported| {
+                    let (f, e) = tree_field::<K>(comm, pos, mass, &eps, a_old, opening, g, targets);
+                    sent.nodes += e.nodes;
+                    sent.particles += e.particles;
+                    f
+                };
                 let relative = matches!(opening, Opening::Relative { .. });
                 let mut a_old: Option<Vec<f64>> = (relative && st.gravity_done)
                     .then(|| p.grav_acc[own.clone()].iter().map(|a| norm(*a)).collect());
                 if relative && a_old.is_none() {
-                    let first = tree_field::<K>(comm, pos, mass, &eps, None, opening, g, targets);
+                    let first = tree(None, &mut sent);
                     a_old = Some(first.acc.iter().map(|a| norm(*a)).collect());
                 }
-                let a_old = a_old.as_deref();
-                tree_field::<K>(comm, pos, mass, &eps, a_old, opening, g, targets)
+                tree(a_old.as_deref(), &mut sent)
             }
         };
+        st.scratch.traffic.exported_nodes += sent.nodes;
+        st.scratch.traffic.exported_particles += sent.particles;
         st.gravity_done = true;
         let p = &mut st.parts;
         let mut interactions = 0u64;

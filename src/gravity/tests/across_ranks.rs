@@ -91,7 +91,7 @@ fn tree_field_across_ranks_on_each_rank() {
         .map(|x| x && rank == 0)
         .collect();
     let opening = Opening::Relative { tolerance: 0.0025 };
-    let f = tree_field::<WendlandC4>(
+    let (f, _) = tree_field::<WendlandC4>(
         &comm,
         &pos,
         &mass,
@@ -133,7 +133,8 @@ fn tree_field_across_ranks_on_each_rank() {
     }
     // No target anywhere.
     let none = vec![false; pos.len()];
-    let f = tree_field::<WendlandC4>(&comm, &pos, &mass, &eps, None, opening, 1.0, Some(&none));
+    let (f, _) =
+        tree_field::<WendlandC4>(&comm, &pos, &mass, &eps, None, opening, 1.0, Some(&none));
     assert!(f.acc.iter().all(|a| *a == [0.0; 3]) && f.interactions.iter().all(|&c| c == 0));
     let d = direct_field::<WendlandC4>(&comm, &pos, &mass, &eps, 1.0, Some(&none));
     assert!(d.acc.iter().all(|a| *a == [0.0; 3]) && d.potential.iter().all(|&p| p == 0.0));
