@@ -91,7 +91,7 @@ fn tree_field_across_ranks_on_each_rank() {
         .map(|x| x && rank == 0)
         .collect();
     let opening = Opening::Relative { tolerance: 0.0025 };
-    let (f, _) = tree_field::<WendlandC4>(
+    let (f, sent) = tree_field::<WendlandC4>(
         &comm,
         &pos,
         &mass,
@@ -101,6 +101,8 @@ fn tree_field_across_ranks_on_each_rank() {
         1.0,
         Some(&mask),
     );
+    // Only rank 0 has targets: the others export to it, it to nobody.
+    assert_eq!(sent.nodes > 0, rank != 0, "{sent:?}");
     let on: Vec<usize> = (0..pos.len()).filter(|&i| mask[i]).collect();
     if !on.is_empty() {
         // The field by global index, against the direct sums of the whole set.
@@ -133,8 +135,9 @@ fn tree_field_across_ranks_on_each_rank() {
     }
     // No target anywhere.
     let none = vec![false; pos.len()];
-    let (f, _) =
+    let (f, sent) =
         tree_field::<WendlandC4>(&comm, &pos, &mass, &eps, None, opening, 1.0, Some(&none));
+    assert_eq!(sent, crate::gravity::Exported::default());
     assert!(f.acc.iter().all(|a| *a == [0.0; 3]) && f.interactions.iter().all(|&c| c == 0));
     let d = direct_field::<WendlandC4>(&comm, &pos, &mass, &eps, 1.0, Some(&none));
     assert!(d.acc.iter().all(|a| *a == [0.0; 3]) && d.potential.iter().all(|&p| p == 0.0));
