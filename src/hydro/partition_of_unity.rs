@@ -89,34 +89,48 @@ pub fn moments<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool>(
         .filter(|&r2| r2 > 0.0)
         .fold(h2, f64::min);
     // Lane j mod LANES, and lane 0 for the tail past the last full chunk
-    // (the order of `density_sums`).
+    // (the order of `density_sums`), in chunks of LANES with the lane a
+    // constant of the unrolled body, so that the accumulators stay in
+    // registers (a lane picked at run time kept them in memory).
     let full = k / LANES * LANES;
-    for j in 0..k {
-        let l = if j < full { j % LANES } else { 0 };
-        let q = (r2s[j] * inv_h2).sqrt().min(1.0);
-        let dfq = K::df_over_q(q);
-        let f = ws[j] * K::f(q);
-        let df = ws[j] * dfq;
-        if VEL {
-            let s = slots[j] as usize;
-            let [vx, vy, vz, mb] = &c.vel_mass;
-            let (ux, uy, uz) = (va[0] - vx[s], va[1] - vy[s], va[2] - vz[s]);
-            let md = mb[s] * dfq;
-            div[l] += md * (ux * dx[j] + uy * dy[j] + uz * dz[j]);
-            curl[0][l] += md * (uy * dz[j] - uz * dy[j]);
-            curl[1][l] += md * (uz * dx[j] - ux * dz[j]);
-            curl[2][l] += md * (ux * dy[j] - uy * dx[j]);
-            if ZETA && r2s[j] > 0.0 {
-                zeta[l] += mb[s] * soft.table().deps_shape(q);
+    let [vx, vy, vz, mb] = &c.vel_mass;
+    // The term of pair j in lane l (a macro, not a closure: a closure
+    // would not inline into the AVX2 build).
+    macro_rules! term {
+        ($l:expr, $j:expr) => {{
+            let (l, j): (usize, usize) = ($l, $j);
+            let q = (r2s[j] * inv_h2).sqrt().min(1.0);
+            let dfq = K::df_over_q(q);
+            let f = ws[j] * K::f(q);
+            let df = ws[j] * dfq;
+            if VEL {
+                let s = slots[j] as usize;
+                let (ux, uy, uz) = (va[0] - vx[s], va[1] - vy[s], va[2] - vz[s]);
+                let md = mb[s] * dfq;
+                div[l] += md * (ux * dx[j] + uy * dy[j] + uz * dz[j]);
+                curl[0][l] += md * (uy * dz[j] - uz * dy[j]);
+                curl[1][l] += md * (uz * dx[j] - ux * dz[j]);
+                curl[2][l] += md * (ux * dy[j] - uy * dx[j]);
+                if ZETA && r2s[j] > 0.0 {
+                    zeta[l] += mb[s] * soft.table().deps_shape(q);
+                }
             }
+            m0[l] += f;
+            g[0][l] -= df * dx[j];
+            g[1][l] -= df * dy[j];
+            g[2][l] -= df * dz[j];
+            m1[0][l] += f * dx[j];
+            m1[1][l] += f * dy[j];
+            m1[2][l] += f * dz[j];
+        }};
+    }
+    for chunk in (0..full).step_by(LANES) {
+        for l in 0..LANES {
+            term!(l, chunk + l);
         }
-        m0[l] += f;
-        g[0][l] -= df * dx[j];
-        g[1][l] -= df * dy[j];
-        g[2][l] -= df * dz[j];
-        m1[0][l] += f * dx[j];
-        m1[1][l] += f * dy[j];
-        m1[2][l] += f * dz[j];
+    }
+    for j in full..k {
+        term!(0, j);
     }
     let grad = [lane_sum(g[0]), lane_sum(g[1]), lane_sum(g[2])];
     let first = [lane_sum(m1[0]), lane_sum(m1[1]), lane_sum(m1[2])];
