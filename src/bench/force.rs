@@ -96,11 +96,7 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<()> {
         // Best of three: the machine drifts and other jobs share it.
         let mut force_s = f64::INFINITY;
         let mut out = Vec::new();
-        let rounds: usize = std::env::var("CONSPH_BENCH_ROUNDS")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(3);
-        for _ in 0..rounds {
+        for _ in 0..3 {
             let t = Instant::now();
             out = hydro_forces::<WendlandC4, _, NoCorrection>(
                 &bnd,

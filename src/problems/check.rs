@@ -251,6 +251,12 @@ mod tests {
         toml::from_str(text).expect("parses")
     }
 
+    /// `p` is refused with a message that says `wanted`.
+    fn refused(p: IcParams, wanted: &str) {
+        let err = p.validate().unwrap_err().to_string();
+        assert!(err.contains(wanted), "{err}");
+    }
+
     #[test]
     fn spheres_are_open_by_default() {
         for g in ["plummer", "evrard", "polytrope", "boss_bodenheimer"] {
@@ -287,37 +293,27 @@ mod tests {
 
     #[test]
     fn sphere_generators_refuse_other_generators_keys() {
-        let err = ic("generator = \"evrard\"\nn_particles = 100\nblast_energy = 1.0")
-            .validate()
-            .unwrap_err();
-        assert!(
-            err.to_string()
-                .contains("only read with generator = \"sedov\""),
-            "{err}"
-        );
-        let err = ic("generator = \"evrard\"\nn_particles = 100\nrelax_steps = 5")
-            .validate()
-            .unwrap_err();
-        assert!(
-            err.to_string()
-                .contains("only read with generator = \"glass\""),
-            "{err}"
-        );
-        let err = ic("generator = \"polytrope\"\nn_particles = 100\n\
-                      left = { density = 1.0, pressure = 1.0 }")
-        .validate()
-        .unwrap_err();
-        assert!(
-            err.to_string()
-                .contains("only read with generator = \"shock_tube\""),
-            "{err}"
-        );
-        let err = ic("generator = \"polytrope\"").validate().unwrap_err();
-        assert!(
-            err.to_string()
-                .contains("n_particles is required by generator = \"polytrope\""),
-            "{err}"
-        );
+        for (text, wanted) in [
+            (
+                "generator = \"evrard\"\nn_particles = 100\nblast_energy = 1.0",
+                "only read with generator = \"sedov\"",
+            ),
+            (
+                "generator = \"evrard\"\nn_particles = 100\nrelax_steps = 5",
+                "only read with generator = \"glass\"",
+            ),
+            (
+                "generator = \"polytrope\"\nn_particles = 100\n\
+                 left = { density = 1.0, pressure = 1.0 }",
+                "only read with generator = \"shock_tube\"",
+            ),
+            (
+                "generator = \"polytrope\"",
+                "n_particles is required by generator = \"polytrope\"",
+            ),
+        ] {
+            refused(ic(text), wanted);
+        }
     }
 
     #[test]
@@ -333,27 +329,21 @@ mod tests {
         sedov("positions = \"glass\"\nrelax_steps = 50")
             .validate()
             .unwrap();
-        let err = sedov("relax_steps = 50").validate().unwrap_err();
-        assert!(
-            err.to_string()
-                .contains("only read with positions = \"glass\""),
-            "{err}"
+        refused(
+            sedov("relax_steps = 50"),
+            "only read with positions = \"glass\"",
         );
-        let err = sedov("positions = \"glass\"\nrelax_steps = 0")
-            .validate()
-            .unwrap_err();
-        assert!(err.to_string().contains("[1, 100000]"), "{err}");
-        let err = sedov("positions = \"glass\"\nboundary = \"open\"")
-            .validate()
-            .unwrap_err();
-        assert!(err.to_string().contains("periodic box"), "{err}");
-        let err = ic("generator = \"lattice\"\nn_particles = 8\npositions = \"glass\"")
-            .validate()
-            .unwrap_err();
-        assert!(
-            err.to_string()
-                .contains("only read with generator = \"sedov\""),
-            "{err}"
+        refused(
+            sedov("positions = \"glass\"\nrelax_steps = 0"),
+            "[1, 100000]",
+        );
+        refused(
+            sedov("positions = \"glass\"\nboundary = \"open\""),
+            "periodic box",
+        );
+        refused(
+            ic("generator = \"lattice\"\nn_particles = 8\npositions = \"glass\""),
+            "only read with generator = \"sedov\"",
         );
     }
 
@@ -405,16 +395,11 @@ mod tests {
             "angular_velocity_rad_s",
             "perturbation_amplitude",
         ] {
-            let err = ic(&format!(
-                "generator = \"evrard\"\nn_particles = 100\n{key} = 0.1"
-            ))
-            .validate()
-            .unwrap_err();
-            assert!(
-                err.to_string().contains(&format!(
-                    "{key} is only read with generator = \"boss_bodenheimer\""
+            refused(
+                ic(&format!(
+                    "generator = \"evrard\"\nn_particles = 100\n{key} = 0.1"
                 )),
-                "{err}"
+                &format!("{key} is only read with generator = \"boss_bodenheimer\""),
             );
         }
     }

@@ -99,26 +99,8 @@ struct Gathered {
     corr: Vec<f64>,
 }
 
-/// H², 1/H and σ/H⁵ of every particle of the store, computed once per
-/// loop rather than once per group that reads the particle.
-struct Support {
-    h2: Vec<f64>,
-    inv_h: Vec<f64>,
-    norm: Vec<f64>,
-}
-
-impl Support {
-    fn of<K: Kernel>(p: &Particles) -> Support {
-        Support {
-            h2: p.h.par_iter().map(|h| h * h).collect(),
-            inv_h: p.h.par_iter().map(|h| 1.0 / h).collect(),
-            norm: p.h.par_iter().map(|h| K::SIGMA / h.powi(5)).collect(),
-        }
-    }
-}
-
 impl Gathered {
-    fn fill(&mut self, p: &Particles, pf: &[f64], support: &Support) {
+    fn fill(&mut self, p: &Particles, pf: &[f64], sigma: f64) {
         let n = self.idx.len();
         macro_rules! refill {
             ($dst:expr, $f:expr) => {{
@@ -133,11 +115,11 @@ impl Gathered {
             refill!(self.x[d], |i: usize| p.pos[i][d]);
             refill!(self.f.v[d], |i: usize| p.vel[i][d]);
         }
-        refill!(self.h2, |i: usize| support.h2[i]);
+        refill!(self.h2, |i: usize| p.h[i] * p.h[i]);
         let f = &mut self.f;
         refill!(f.m, |i: usize| p.mass[i]);
-        refill!(f.inv_h, |i: usize| support.inv_h[i]);
-        refill!(f.norm, |i: usize| support.norm[i]);
+        refill!(f.inv_h, |i: usize| 1.0 / p.h[i]);
+        refill!(f.norm, |i: usize| sigma / p.h[i].powi(5));
         refill!(f.pf, |i: usize| pf[i]);
         refill!(f.c, |i: usize| p.sound_speed[i]);
         refill!(f.rho, |i: usize| p.rho[i]);
@@ -210,7 +192,6 @@ pub fn hydro_forces<K: Kernel, B: Boundary, C: Correction>(
             .collect(),
         false => Vec::new(),
     };
-    let support = Support::of::<K>(parts);
     let per_group: Vec<Vec<ForceOut>> = groups
         .par_iter()
         .map_init(
@@ -227,7 +208,7 @@ pub fn hydro_forces<K: Kernel, B: Boundary, C: Correction>(
                     .fold(0.0, f64::max);
                 gath.idx.clear();
                 tree.candidates(bnd, g, g_hmax, &parts.pos, &parts.h, &mut gath.idx);
-                gath.fill(parts, pf, &support);
+                gath.fill(parts, pf, K::SIGMA);
                 if C::WIDTH > 0 && C::CONSERVATIVE {
                     gath.fill_corrections(corr, stride);
                 }
