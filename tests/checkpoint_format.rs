@@ -45,7 +45,8 @@ fn a_format_2_checkpoint_is_refused_in_one_line() {
     let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("error:")).collect();
     assert_eq!(lines.len(), 1, "{err}");
     assert!(
-        lines[0].contains("checkpoint format 2") && lines[0].contains("reads checkpoint format 3"),
+        lines[0].contains("checkpoint format 2")
+            && lines[0].contains("reads checkpoint format 4 only"),
         "{err}"
     );
     assert!(

@@ -162,7 +162,9 @@ def test_hydro_gravity_individual_steps_ranks_match_one(evrard_one, tmp_path, ra
     """With direct-summation gravity (summed in global order) every snapshot
     on 3 and 4 ranks is the one-rank file, bit for bit: every dataset (rows
     in the same order) and every attribute; the time line and the bins are
-    the same, and the energies agree to the rounding of their reductions."""
+    the same, and the energies agree to the rounding of their reductions.
+    Most steps keep the last sort's order and places (`sorted` 0, nothing
+    migrated), which must not break the identity."""
     one = evrard_one("direct")
     many = run_evrard(tmp_path, "direct", ranks)
     snaps1, snapsn = ct.snapshot_paths(one), ct.snapshot_paths(many)
@@ -174,7 +176,10 @@ def test_hydro_gravity_individual_steps_ranks_match_one(evrard_one, tmp_path, ra
     r1, rn = assert_same_steps(one, many)
     assert len({r["n_active"] for r in r1}) > 10, "the run used few bins"
     assert min(r["n_active"] for r in r1) < 0.01 * EVRARD_SMALL["initial_conditions.n_particles"]
-    for col in ("n_active", "n_woken", "rho_max", "min_separation", "gravity_interactions",
+    unsorted = [r for r in rn if r["sorted"] == 0]
+    assert len(unsorted) > len(rn) / 3, [r["sorted"] for r in rn]
+    assert all(r["migrated"] == 0 for r in unsorted)
+    for col in ("n_active", "n_woken", "sorted", "rho_max", "min_separation", "gravity_interactions",
                 *(c for c in r1[0] if c.startswith("bin_"))):
         assert [r[col] for r in r1] == [r[col] for r in rn], col
     for col in ("e_kin", "e_int", "e_pot", "e_tot", "e_visc"):

@@ -6,13 +6,15 @@
 # on 1 rank x 2 threads and 2 ranks x 1 thread, into OUTROOT/<case>_r<ranks>
 # (about 80 s on 2 cores). Run it with the old and the new binary, then
 #   scripts/bench/ab_compare.py OLDROOT NEWROOT
+# AB_SETS="key=value ..." adds settings to every run (e.g. a new option's
+# value that must reproduce the old results).
 set -u
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 BIN="$1"; OUT="$2"; P="$ROOT/problems"
 mkdir -p "$OUT"
 run() { # name ranks scene sets...
   local name=$1 ranks=$2 scene=$3; shift 3
-  local args=(); for s in "$@"; do args+=(--set "$s"); done
+  local args=(); for s in "$@" ${AB_SETS:-}; do args+=(--set "$s"); done
   rm -rf "$OUT/$name"
   if [[ $ranks == 1 ]]; then
     CONSPH_THREADS=2 timeout 600 "$BIN" run "$P/$scene.toml" -q --out "$OUT/$name" "${args[@]}" >"$OUT/$name.log" 2>&1

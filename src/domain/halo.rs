@@ -10,13 +10,17 @@
 //! of its own tree and keeps those inside some member's ball. (Answering
 //! the covering sphere alone would be cheaper to test, but in a clustered
 //! set it reaches into denser gas and doubles the ghosts.) The ghosts from
-//! rank r keep rank r's key order, and rank key ranges ascend with r, so
+//! rank r keep rank r's store order (they are merged by their index
+//! there), every rank's store is its stretch of the global order, and rank
+//! key ranges ascend with r, so
 //!
 //! ```text
 //! [ghosts from ranks < me] [this rank's particles] [ghosts from ranks > me]
 //! ```
 //!
-//! is the global (key, ID) order restricted to what this rank holds. The
+//! is the global order restricted to what this rank holds: the (key, ID)
+//! order of the last sort (`driver/stages/domain.rs`; between sorts no
+//! particle changes rank or place, so the order holds on any rank count). The
 //! loops then visit neighbours in the same order as on one rank, and give
 //! the same sums bit for bit.
 //!
@@ -32,9 +36,8 @@ use crate::comm::Comm;
 use crate::math::{norm, Vec3};
 use crate::neighbours::{NeighbourTree, ScatterTree};
 use crate::particles::{Particles, GHOST_WORDS};
-use crate::space::sort_order;
 use crate::space::Group;
-use crate::space::{extremes, Boundary, SimBox};
+use crate::space::{extremes, Boundary};
 use rayon::prelude::*;
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -55,6 +58,9 @@ pub struct Halo {
     send: Vec<Vec<usize>>,
     /// Each rank's ghosts in the combined store.
     ghost_ranges: Vec<Range<usize>>,
+    /// Each rank's ghosts' indices among that rank's particles, ascending:
+    /// the order of the ghosts in `ghost_ranges`.
+    ghost_origin: Vec<Vec<u64>>,
     /// This rank's particles in the combined store.
     pub local: Range<usize>,
 }
@@ -65,6 +71,7 @@ impl Halo {
         Halo {
             send: vec![Vec::new(); ranks],
             ghost_ranges: vec![0..0; ranks],
+            ghost_origin: vec![Vec::new(); ranks],
             local: 0..n,
         }
     }
@@ -78,14 +85,13 @@ impl Halo {
     /// `reach[a]` of each member a of `groups`, and returns the new store.
     /// `groups`, `reach` and `tree` (the neighbour tree of this rank's
     /// particles) index this rank's particles, `store[self.local]`, which
-    /// are in key order over `sim_box`. Ghosts already held stay; only the
+    /// are in the global order. Ghosts already held stay; only the
     /// missing ones travel, and each rank's ghosts stay in key order.
     #[allow(clippy::too_many_arguments)]
     pub fn widen<B: Boundary>(
         &mut self,
         comm: &Comm,
         bnd: &B,
-        sim_box: &SimBox,
         store: Particles,
         groups: &[Group],
         reach: &[f64],
@@ -137,7 +143,7 @@ impl Halo {
             .zip(&self.send)
             .map(|(words, sent)| answer(bnd, tree, pos, words, sent))
             .collect();
-        self.add(comm, sim_box, store, fresh)
+        self.add(comm, store, fresh)
     }
 
     /// Widens the halo with the scatter side of symmetric loops: every
@@ -148,7 +154,6 @@ impl Halo {
         &mut self,
         comm: &Comm,
         bnd: &B,
-        sim_box: &SimBox,
         store: Particles,
         groups: &[Group],
     ) -> Particles {
@@ -199,29 +204,26 @@ impl Halo {
                     .collect()
             })
             .collect();
-        self.add(comm, sim_box, store, fresh)
+        self.add(comm, store, fresh)
     }
 
     /// Sends `fresh[r]` (indices into this rank's particles, ascending, not
     /// sent before) to each rank r as ghosts, receives theirs, and returns
-    /// the store with every rank's ghosts merged in key order.
-    fn add(
-        &mut self,
-        comm: &Comm,
-        sim_box: &SimBox,
-        store: Particles,
-        fresh: Vec<Vec<usize>>,
-    ) -> Particles {
+    /// the store with every rank's ghosts merged in that rank's order.
+    fn add(&mut self, comm: &Comm, store: Particles, fresh: Vec<Vec<usize>>) -> Particles {
         let p = comm.size();
         let me = comm.rank();
         let mut out_ghosts = vec![Vec::new(); p];
+        let mut out_origin = vec![Vec::new(); p];
         for (rank, idx) in fresh.iter().enumerate() {
             out_ghosts[rank].reserve(idx.len() * GHOST_WORDS);
             for &i in idx {
                 store.pack_ghost(self.local.start + i, &mut out_ghosts[rank]);
             }
+            out_origin[rank] = idx.iter().map(|&i| i as u64).collect();
         }
         let in_ghosts = comm.all_to_all_u64(&out_ghosts);
+        let in_origin = comm.all_to_all_u64(&out_origin);
         drop(out_ghosts);
         for (sent, new) in self.send.iter_mut().zip(fresh) {
             if !new.is_empty() {
@@ -230,7 +232,8 @@ impl Halo {
             }
         }
         // The new store: per rank, the ghosts held and those received, in
-        // key order; this rank's particles in their place.
+        // the order of their indices there (the order `refresh` sends in);
+        // this rank's particles in their place.
         let mut next = Particles::default();
         let mut ghost_ranges = vec![0..0; p];
         let mut local = 0..0;
@@ -244,8 +247,12 @@ impl Halo {
             let mut ghosts = store.select(&self.ghost_ranges[rank].clone().collect::<Vec<_>>());
             if !words.is_empty() {
                 ghosts.push_ghosts(words);
-                let (_, order) = sort_order(&ghosts.pos, &ghosts.id, sim_box);
+                let origin = &mut self.ghost_origin[rank];
+                origin.extend_from_slice(&in_origin[rank]);
+                let mut order: Vec<usize> = (0..origin.len()).collect();
+                order.sort_unstable_by_key(|&k| origin[k]);
                 ghosts.permute(&order);
+                *origin = order.iter().map(|&k| origin[k]).collect();
             }
             next.append(&ghosts);
             ghost_ranges[rank] = start..next.len();

@@ -55,6 +55,9 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
         };
         s.gravity_done = st.gravity_done;
         s.rebalance = st.rebalance || !cp.same_ranks;
+        // The run goes on with the sorts it would have made.
+        s.sort_due = false;
+        s.updates_since_sort = st.updates_since_sort;
         if cp.same_ranks {
             s.split = KeySplit {
                 bounds: st.key_split,
@@ -169,6 +172,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             block_stop: progress.stop,
             next_snapshot: progress.snapshot as u64,
             rebalance: s.rebalance,
+            updates_since_sort: s.updates_since_sort,
             gravity_done: s.gravity_done,
             peak_density: progress.marks.peak,
             mark_due: progress.marks.due,

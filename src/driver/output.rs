@@ -28,14 +28,18 @@ pub struct Work {
     pub exported_nodes: u64,
     /// Particles of the essential trees sent to other ranks, all ranks.
     pub exported_particles: u64,
+    /// The domain stage sorted the particles by key (else they kept the
+    /// last sort's places; the same on every rank).
+    pub sorted: bool,
 }
 
 /// The columns of docs/design.md §5, then those of the decomposition
 /// (`gravity_interactions`, `imbalance`, `ghosts`, `halo_rounds`, `migrated`, `bytes_sent`,
 /// then the per-rank maxima `ghosts_max`, `bytes_sent_max` and the essential
 /// trees' `exported_nodes`, `exported_particles`),
-/// `min_separation` (the pairing diagnostic) and `synchronised` (1 where
-/// every particle's step ended, 0 elsewhere), before the timers. Where the
+/// `min_separation` (the pairing diagnostic), `synchronised` (1 where
+/// every particle's step ended, 0 elsewhere) and `sorted` (1 where the
+/// domain stage sorted by key), before the timers. Where the
 /// particles are not `synchronised`, `e_pot` and `e_tot` are NaN: the
 /// inactive particles' potentials are of their last force computation, so
 /// a sum over them mixes times (`docs/time_steps.md`).
@@ -52,7 +56,7 @@ pub fn diagnostics_row(
         true => (c.e_pot, c.e_tot()),
         false => (f64::NAN, f64::NAN),
     };
-    let cols: [(&str, f64); 39] = [
+    let cols: [(&str, f64); 40] = [
         ("step", step as f64),
         ("time", time),
         ("dt", dt),
@@ -92,6 +96,7 @@ pub fn diagnostics_row(
         ("exported_particles", w.exported_particles as f64),
         ("min_separation", p.min_separation),
         ("synchronised", synchronised as u8 as f64),
+        ("sorted", w.sorted as u8 as f64),
     ];
     cols.iter().map(|(k, v)| (k.to_string(), *v)).collect()
 }

@@ -76,6 +76,15 @@ pub struct State {
     /// New key ranges at the next decomposition: at the start, and when
     /// the last block's work was out of balance.
     pub rebalance: bool,
+    /// The next decomposition sorts the particles by key: at the start,
+    /// and on the first step of each block (`driver/stages/domain.rs`).
+    pub sort_due: bool,
+    /// Particle updates (active particles summed over the steps and the
+    /// ranks) of the steps after the last sort by key.
+    pub updates_since_sort: u64,
+    /// This step's decomposition sorted the particles by the keys of
+    /// their current positions (else they keep an earlier sort's order).
+    pub sorted: bool,
     /// The step's stage timers.
     pub timers: Timers,
     /// What the stages of this step leave for the later ones.
@@ -187,6 +196,9 @@ impl State {
             n_active: 0,
             block_work: 0,
             rebalance: true,
+            sort_due: true,
+            updates_since_sort: 0,
+            sorted: false,
             timers: Timers::default(),
             scratch: Scratch::default(),
         }

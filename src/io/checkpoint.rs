@@ -3,15 +3,16 @@
 //! one HDF5 file written atomically (a crash while writing leaves the
 //! previous checkpoint).
 //!
-//! Layout (format 3; format 2 had records of every field of every family,
-//! [`RECORD_WORDS`] words, and format 1 kept m du/dt of viscosity in a
-//! column of its own):
+//! Layout (format 4; format 3 had no `/State/UpdatesSinceSort` and its
+//! runs no `sorted` diagnostics column, format 2 had records of every
+//! field of every family, [`RECORD_WORDS`] words, and format 1 kept m du/dt
+//! of viscosity in a column of its own):
 //! - `/Particles/Records`: N × `/State/RecordWords` u64, every field of
 //!   the run's families (`/State/Families`, the bits of
 //!   [`Families::bits`]; `/State/FamilyNames` says them) of every
 //!   particle bit for bit, as migration packs them
 //!   ([`Particles::pack_record`], in the order of the declaration in
-//!   `particles/mod.rs`), rows in global key order (rank 0's particles
+//!   `particles/mod.rs`), rows in global order (rank 0's particles
 //!   first, each rank's in its store order);
 //! - `/Particles/TimeStepTarget`: N f64, each particle's allowed step;
 //!   both chunked with a Fletcher-32 checksum per chunk, checked by HDF5
@@ -44,11 +45,13 @@ pub fn checkpoint_path(dir: &Path) -> PathBuf {
     dir.join("checkpoint").join("checkpoint.h5")
 }
 
-/// The checkpoint format this consph writes and reads.
-pub const FORMAT_VERSION: u32 = 3;
+/// The checkpoint format this consph writes and reads (4: with
+/// `/State/UpdatesSinceSort`, and the `sorted` column in the diagnostics
+/// the run appends to).
+pub const FORMAT_VERSION: u32 = 4;
 
 /// What `/State/Format` says; a file with another is refused.
-const FORMAT: &str = "consph checkpoint 3";
+const FORMAT: &str = "consph checkpoint 4";
 
 /// Where a run is, besides its particles.
 #[derive(Debug, Clone, PartialEq)]
@@ -71,6 +74,9 @@ pub struct RunState {
     pub next_snapshot: u64,
     /// New key ranges at the next decomposition.
     pub rebalance: bool,
+    /// Particle updates (all ranks) of the steps since the particles were
+    /// last sorted by key.
+    pub updates_since_sort: u64,
     /// Gravity has been computed once (|a_old| exists).
     pub gravity_done: bool,
     /// The largest peak density seen (code units).
@@ -218,6 +224,7 @@ fn write_layout(f: &File, n: u64, fam: Families, st: &RunState) -> hdf5::Result<
     scalar(&a, "BlockStop", st.block_stop)?;
     scalar(&a, "NextSnapshot", st.next_snapshot)?;
     scalar(&a, "Rebalance", st.rebalance as u8)?;
+    scalar(&a, "UpdatesSinceSort", st.updates_since_sort)?;
     scalar(&a, "GravityDone", st.gravity_done as u8)?;
     scalar(&a, "PeakDensity", st.peak_density)?;
     scalar(&a, "MarkDue", st.mark_due as u8)?;
@@ -405,6 +412,7 @@ fn read_state(path: &Path, f: &File, a: &Group) -> Result<RunState> {
         block_stop: x("BlockStop")?,
         next_snapshot: u("NextSnapshot")?,
         rebalance: flag("Rebalance")?,
+        updates_since_sort: u("UpdatesSinceSort")?,
         gravity_done: flag("GravityDone")?,
         peak_density: x("PeakDensity")?,
         mark_due: flag("MarkDue")?,

@@ -61,6 +61,28 @@ fn split(
     split(keys, mid, end, bit, max_size, out, pos);
 }
 
+/// The same runs over particles that have moved since the groups were
+/// cut: each group's box and extent from its members' positions now.
+/// Between sorts the particles keep their places (see
+/// `driver/stages/domain.rs`), so the runs stay valid and nearly compact.
+pub fn refit_groups(groups: &mut [Group], pos: &[Vec3]) {
+    for g in groups.iter_mut() {
+        *g = make_group(g.start, g.end, pos);
+    }
+}
+
+/// Runs of `size` consecutive particles (the last one shorter): the groups
+/// of particles in the order of an earlier sort, whose keys now are not
+/// sorted. On a Hilbert curve consecutive particles stay neighbours in
+/// space, so the runs are compact as long as the order is recent.
+pub fn chunk_groups(pos: &[Vec3], size: usize) -> Vec<Group> {
+    let size = size.max(1);
+    (0..pos.len())
+        .step_by(size)
+        .map(|start| make_group(start, (start + size).min(pos.len()), pos))
+        .collect()
+}
+
 fn make_group(start: usize, end: usize, pos: &[Vec3]) -> Group {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
@@ -131,5 +153,37 @@ mod tests {
             assert!(g.extent < 0.25, "extent {}", g.extent);
         }
         assert_eq!(next, n);
+    }
+
+    #[test]
+    fn chunks_and_refitted_groups_cover_every_particle_and_bound_it() {
+        let mut s = 99u64;
+        let mut rnd = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut pos: Vec<Vec3> = (0..1000).map(|_| [rnd(), rnd(), rnd()]).collect();
+        let mut groups = chunk_groups(&pos, 24);
+        assert_eq!(groups.len(), 42); // 41 runs of 24 and one of 16
+        for p in pos.iter_mut() {
+            p[0] += 0.3 * p[1]; // a shear: the runs keep their members
+        }
+        refit_groups(&mut groups, &pos);
+        let mut next = 0;
+        for g in &groups {
+            assert_eq!(g.start, next);
+            next = g.end;
+            for p in &pos[g.range()] {
+                let d = norm([p[0] - g.centre[0], p[1] - g.centre[1], p[2] - g.centre[2]]);
+                assert!(d <= g.extent);
+                for k in 0..3 {
+                    assert!((p[k] - g.centre[k]).abs() <= g.half[k] + 1e-15);
+                }
+            }
+        }
+        assert_eq!(next, pos.len());
+        assert!(chunk_groups(&[], 24).is_empty());
     }
 }

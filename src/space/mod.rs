@@ -10,5 +10,5 @@ mod groups;
 mod keys;
 
 pub use boundary::{extremes, Boundary, Open, Periodic, SimBox};
-pub use groups::{build_groups, Group};
+pub use groups::{build_groups, chunk_groups, refit_groups, Group};
 pub use keys::{curve_key, sort_order, KEY_BITS};

@@ -13,7 +13,7 @@ use crate::hydro::density::{first_guess_distributed, solve_density_within, Densi
 use crate::kernel::Kernel;
 use crate::neighbours::NeighbourTree;
 use crate::scene::RunPlan;
-use crate::space::{build_groups, curve_key, Group};
+use crate::space::{build_groups, chunk_groups, curve_key, Group};
 use crate::space::{Boundary, SimBox};
 use crate::Result;
 use std::marker::PhantomData;
@@ -189,15 +189,9 @@ fn widen_halo<B: Boundary>(
     let groups: Vec<Group> = pending.iter().map(|&k| st.groups[k]).collect();
     st.timers.start(StageId::Halo);
     let store = std::mem::take(&mut st.parts);
-    st.parts = st.halo.widen(
-        cx.comm,
-        &cx.bnd,
-        &st.sim_box,
-        store,
-        &groups,
-        reach,
-        local_tree,
-    );
+    st.parts = st
+        .halo
+        .widen(cx.comm, &cx.bnd, store, &groups, reach, local_tree);
     st.timers.stop();
     let all = store_groups(cx, st);
     st.timers
@@ -215,12 +209,17 @@ pub fn store_groups<B>(cx: &Ctx<'_, B>, st: &State) -> Vec<Group> {
     all
 }
 
-/// Groups of the ghosts in `range` of the store.
+/// Groups of the ghosts in `range` of the store: the leaves of their keys
+/// when the particles were sorted at this step, else runs of consecutive
+/// ghosts (their order is an earlier sort's).
 fn ghost_groups(st: &State, range: std::ops::Range<usize>, size: usize) -> Vec<Group> {
     let pos = &st.parts.pos[range.clone()];
-    let keys: Vec<u64> = pos.iter().map(|&x| curve_key(x, &st.sim_box)).collect();
-    build_groups(&keys, pos, size)
-        .iter()
-        .map(|g| shifted(g, range.start))
-        .collect()
+    let groups = match st.sorted {
+        true => {
+            let keys: Vec<u64> = pos.iter().map(|&x| curve_key(x, &st.sim_box)).collect();
+            build_groups(&keys, pos, size)
+        }
+        false => chunk_groups(pos, size),
+    };
+    groups.iter().map(|g| shifted(g, range.start)).collect()
 }

@@ -1,6 +1,17 @@
 //! The domain stage: keys over the global box; new key ranges when the
 //! last block's work was out of balance (and at the start, by count);
 //! migration; key order; the coincidence check; groups.
+//!
+//! All of that only when the particles are due to be sorted again: on the
+//! first step of a block, at a rebalance, and once the particle updates
+//! since the last sort pass `domain.sort_after` × N. On the steps in
+//! between (with individual time steps, most of a block's steps, each
+//! with few active particles) every particle keeps its rank and its place
+//! in the store, so the global order stays the last sort's (key, ID) order
+//! on any number of ranks and the sums over neighbours stay rank
+//! invariant; only the groups' boxes follow the drift. (The choice is made
+//! from global counts, the same on any number of ranks: a rebalance comes
+//! only at a block's first step or at a restart on other ranks.)
 
 use super::Stage;
 use crate::comm::Comm;
@@ -11,7 +22,7 @@ use crate::kernel::Kernel;
 use crate::particles::check_coincident;
 use crate::particles::Particles;
 use crate::space::Boundary;
-use crate::space::{build_groups, curve_key, sort_order};
+use crate::space::{build_groups, chunk_groups, curve_key, refit_groups, sort_order};
 use crate::space::{extremes, SimBox};
 use crate::Result;
 use rayon::prelude::*;
@@ -41,6 +52,19 @@ fn decompose<B>(cx: &Ctx<'_, B>, st: &mut State) -> Result<()> {
     if !st.sim_box.periodic {
         st.sim_box = global_bounding(cx.comm, &locals);
     }
+    let tick = st.clock.tick;
+    let active = locals.tick_end.iter().filter(|&&t| t == tick).count() as u64;
+    let updates = cx.comm.sum_u64(active);
+    let n_total = cx.comm.sum_u64(locals.len() as u64);
+    let due = (st.updates_since_sort + updates) as f64
+        >= cx.plan.loaded.scene.domain.sort_after * n_total as f64;
+    st.sorted = std::mem::take(&mut st.sort_due) || st.rebalance || due;
+    if !st.sorted {
+        st.updates_since_sort += updates;
+        keep_places(cx, st, locals);
+        return Ok(());
+    }
+    st.updates_since_sort = 0;
     let rebalance = std::mem::take(&mut st.rebalance);
     // Migration needs each particle's key; the split needs them in
     // order, and only then are the particles sorted twice.
@@ -76,6 +100,21 @@ fn decompose<B>(cx: &Ctx<'_, B>, st: &mut State) -> Result<()> {
     st.halo = Halo::none(cx.comm.size(), locals.len());
     st.parts = locals;
     Ok(())
+}
+
+/// A step between sorts: the particles stay where they are, no message
+/// is sent, and the groups' runs keep their members with boxes refitted to
+/// the drifted positions (after a restart, which keeps no groups, runs of
+/// consecutive particles are cut).
+fn keep_places<B>(cx: &Ctx<'_, B>, st: &mut State, locals: Particles) {
+    st.scratch.traffic.migrated = 0;
+    let covered = st.groups.last().map(|g| g.end) == Some(locals.len());
+    match covered {
+        true => refit_groups(&mut st.groups, &locals.pos),
+        false => st.groups = chunk_groups(&locals.pos, cx.plan.loaded.scene.sph.group_size),
+    }
+    st.halo = Halo::none(cx.comm.size(), locals.len());
+    st.parts = locals;
 }
 
 /// The open box around every rank's particles.

@@ -32,6 +32,8 @@ impl<K: Kernel, B: Boundary> Stage<K, B> for DriftStage {
 /// advanced.
 pub fn advance<B>(cx: &Ctx<'_, B>, st: &mut State) -> f64 {
     let mut p = st.take_locals();
+    // The first step of a block sorts the particles by key.
+    st.sort_due |= st.clock.tick == 0;
     let next_local = p.tick_end.iter().copied().min().unwrap_or(TICKS);
     let next = cx.comm.min_u64(next_local);
     let dt_tick = st.clock.dt_tick();

@@ -45,9 +45,7 @@ impl<K: Kernel, B: Boundary> Stage<K, B> for ScatterHaloStage {
             .filter(|g| g.range().any(|i| store.tick_end[own.start + i] == tick))
             .copied()
             .collect();
-        st.parts = st
-            .halo
-            .widen_scatter(cx.comm, &cx.bnd, &st.sim_box, store, &active);
+        st.parts = st.halo.widen_scatter(cx.comm, &cx.bnd, store, &active);
         let p = &mut st.parts;
         let [mut vx, mut vy, mut vz] = split_vec3(&p.vel);
         st.halo.refresh(
