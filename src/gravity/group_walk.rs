@@ -11,6 +11,7 @@
 //! lanes. At the same setting this is about twice as accurate as the
 //! per-target walk and faster (`consph bench gravity`).
 
+use super::lanes::{Mask, V4};
 use super::multipole::{far_field, Quadrupole};
 use super::octree::Octree;
 use super::target_box::{cut_boxes, TargetBox};
@@ -20,41 +21,80 @@ use crate::kernel::Softening;
 use crate::math::Vec3;
 use rayon::prelude::*;
 
-/// Independent partial sums of a group member's node list.
-pub const LANES: usize = 4;
+pub use super::lanes::LANES;
 
 /// Targets per walk group of [`field_grouped`]: the nodes where a walk
 /// down the target tree first meets at most this many active particles.
 pub const GROUP_SIZE: usize = 32;
 
+/// [`LANES`] consecutive entries of the node list (list position k sits in
+/// block k / LANES, lane k mod LANES), each quantity as one lane vector.
+#[derive(Clone, Copy, Default)]
+struct NodeBlock {
+    com: [V4; 3],
+    mass: V4,
+    /// The quadrupoles, component by component ([xx, yy, zz, xy, xz, yz]).
+    quad: [V4; 6],
+}
+
+/// [`LANES`] consecutive entries of the particle list, laid out like
+/// [`NodeBlock`].
+#[derive(Clone, Copy, Default)]
+struct ParticleBlock {
+    x: [V4; 3],
+    m: V4,
+    eps: V4,
+    index: [usize; LANES],
+}
+
 /// What one group's walk found: the accepted nodes' moments and the
-/// particles of the opened leaves, as structures of arrays.
+/// particles of the opened leaves, in blocks of [`LANES`] (structures of
+/// arrays, one block per vector of lanes).
 #[derive(Default)]
 struct Lists {
-    com: [Vec<f64>; 3],
-    mass: Vec<f64>,
-    /// The quadrupoles, component by component ([xx, yy, zz, xy, xz, yz]).
-    quad: [Vec<f64>; 6],
-    x: [Vec<f64>; 3],
-    m: Vec<f64>,
-    eps: Vec<f64>,
-    index: Vec<usize>,
+    nodes: Vec<NodeBlock>,
+    n_nodes: usize,
+    particles: Vec<ParticleBlock>,
+    n_particles: usize,
     stack: Vec<u32>,
+}
+
+/// The block and lane of list position `k`, a new block when `k` opens one.
+#[inline(always)]
+fn slot<B: Default>(blocks: &mut Vec<B>, k: usize) -> (&mut B, usize) {
+    if k.is_multiple_of(LANES) {
+        blocks.push(B::default());
+    }
+    (&mut blocks[k / LANES], k % LANES)
+}
+
+/// The sum of the lanes, in a fixed order.
+#[inline(always)]
+fn lane_sum(v: V4) -> f64 {
+    let v = v.0;
+    (v[0] + v[1]) + (v[2] + v[3])
+}
+
+/// The lane sums of an acceleration and a potential.
+#[inline(always)]
+fn lane_sums(acc: [V4; 3], phi: V4) -> (Vec3, f64) {
+    (
+        [lane_sum(acc[0]), lane_sum(acc[1]), lane_sum(acc[2])],
+        lane_sum(phi),
+    )
 }
 
 impl Lists {
     fn clear(&mut self) {
-        for d in 0..3 {
-            self.com[d].clear();
-            self.x[d].clear();
-        }
-        self.mass.clear();
-        for q in &mut self.quad {
-            q.clear();
-        }
-        self.m.clear();
-        self.eps.clear();
-        self.index.clear();
+        self.nodes.clear();
+        self.particles.clear();
+        self.n_nodes = 0;
+        self.n_particles = 0;
+    }
+
+    /// Entries listed (nodes and particles).
+    fn len(&self) -> usize {
+        self.n_nodes + self.n_particles
     }
 
     /// Walks `tree` for every target in `group` at once: a node the box
@@ -81,21 +121,25 @@ impl Lists {
             }
             let pseudo = node.start == node.end && node.is_leaf();
             if pseudo || !group.may_open(node, opening, g_const) {
+                let (b, l) = slot(&mut self.nodes, self.n_nodes);
+                self.n_nodes += 1;
                 for d in 0..3 {
-                    self.com[d].push(node.com[d]);
+                    b.com[d].0[l] = node.com[d];
                 }
-                self.mass.push(node.mass);
-                for (q, v) in self.quad.iter_mut().zip(node.quad) {
-                    q.push(v);
+                b.mass.0[l] = node.mass;
+                for (q, v) in b.quad.iter_mut().zip(node.quad) {
+                    q.0[l] = v;
                 }
             } else if node.is_leaf() {
                 for j in node.start as usize..node.end as usize {
+                    let (b, l) = slot(&mut self.particles, self.n_particles);
+                    self.n_particles += 1;
                     for d in 0..3 {
-                        self.x[d].push(pos[j][d]);
+                        b.x[d].0[l] = pos[j][d];
                     }
-                    self.m.push(mass[j]);
-                    self.eps.push(eps[j]);
-                    self.index.push(index[j]);
+                    b.m.0[l] = mass[j];
+                    b.eps.0[l] = eps[j];
+                    b.index[l] = index[j];
                 }
             } else {
                 self.stack.extend(node.children().map(|c| c as u32));
@@ -103,8 +147,102 @@ impl Lists {
         }
     }
 
+    /// The far field of the node list at x: (a/G, φ/G). List position k
+    /// goes to lane k mod [`LANES`], except the last partial block, whose
+    /// entries all go to lane 0 in order; the lanes are then summed by
+    /// [`lane_sum`].
+    #[inline(always)]
+    fn far(&self, x: Vec3) -> (Vec3, f64) {
+        let mut acc = [V4::default(); 3];
+        let mut phi = V4::default();
+        let full = self.n_nodes / LANES;
+        let (half, one, two_and_half) = (V4::splat(0.5), V4::splat(1.0), V4::splat(2.5));
+        let xs = [V4::splat(x[0]), V4::splat(x[1]), V4::splat(x[2])];
+        // The far field of `multipole::far_field`, lane by lane.
+        for b in &self.nodes[..full] {
+            let q = &b.quad;
+            let (dx, dy, dz) = (xs[0] - b.com[0], xs[1] - b.com[1], xs[2] - b.com[2]);
+            let r2 = dx * dx + dy * dy + dz * dz;
+            let inv_r2 = one / r2;
+            let inv_r = inv_r2.sqrt();
+            let inv_r3 = inv_r * inv_r2;
+            let inv_r5 = inv_r3 * inv_r2;
+            let qdx = q[0] * dx + q[3] * dy + q[4] * dz;
+            let qdy = q[3] * dx + q[1] * dy + q[5] * dz;
+            let qdz = q[4] * dx + q[5] * dy + q[2] * dz;
+            let dqd = dx * qdx + dy * qdy + dz * qdz;
+            let radial = -b.mass * inv_r3 - two_and_half * dqd * inv_r5 * inv_r2;
+            acc[0] = acc[0] + (radial * dx + qdx * inv_r5);
+            acc[1] = acc[1] + (radial * dy + qdy * inv_r5);
+            acc[2] = acc[2] + (radial * dz + qdz * inv_r5);
+            phi = phi + (-b.mass * inv_r - half * dqd * inv_r5);
+        }
+        if let Some(b) = self.nodes.get(full) {
+            for l in 0..self.n_nodes % LANES {
+                let c = |v: V4| v.0[l];
+                let d = [x[0] - c(b.com[0]), x[1] - c(b.com[1]), x[2] - c(b.com[2])];
+                let q = &b.quad;
+                let quad: Quadrupole = [c(q[0]), c(q[1]), c(q[2]), c(q[3]), c(q[4]), c(q[5])];
+                let (a, p) = far_field(d, c(b.mass), &quad);
+                for k in 0..3 {
+                    acc[k].0[0] += a[k];
+                }
+                phi.0[0] += p;
+            }
+        }
+        lane_sums(acc, phi)
+    }
+
+    /// The Newtonian pairs of the particle list at x with softening `eps`
+    /// (a/G, φ/G), lanes as in [`Lists::far`], without branches: a pair
+    /// inside either softening, or the target `me` itself, weighs 0 here
+    /// and its list position goes to `near` (in list order).
+    #[inline(always)]
+    fn newtonian(&self, x: Vec3, eps: f64, me: usize, near: &mut Vec<u32>) -> (Vec3, f64) {
+        let mut acc = [V4::default(); 3];
+        let mut phi = V4::default();
+        near.clear();
+        let (zero, one, eps) = (V4::splat(0.0), V4::splat(1.0), V4::splat(eps));
+        let xs = [V4::splat(x[0]), V4::splat(x[1]), V4::splat(x[2])];
+        for (k, b) in self.particles.iter().enumerate() {
+            let d = [xs[0] - b.x[0], xs[1] - b.x[1], xs[2] - b.x[2]];
+            let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            let reach = eps.max(b.eps);
+            let is_near = r2.lt(reach * reach) | Mask::equal(&b.index, me);
+            let (w, r2) = (is_near.select(zero, b.m), is_near.select(one, r2));
+            let inv = one / r2.sqrt();
+            let mg = w * inv * inv * inv;
+            let p = -w * inv;
+            // The last block's unused lanes are left out, and a partial
+            // block sums into lane 0.
+            let used = (self.n_particles - k * LANES).min(LANES);
+            let mut bits = is_near.bits();
+            if used == LANES {
+                for c in 0..3 {
+                    acc[c] = acc[c] - mg * d[c];
+                }
+                phi = phi + p;
+            } else {
+                bits &= (1 << used) - 1;
+                for l in 0..used {
+                    for c in 0..3 {
+                        acc[c].0[0] -= mg.0[l] * d[c].0[l];
+                    }
+                    phi.0[0] += p.0[l];
+                }
+            }
+            while bits != 0 {
+                let l = bits.trailing_zeros() as usize;
+                near.push((k * LANES + l) as u32);
+                bits &= bits - 1;
+            }
+        }
+        lane_sums(acc, phi)
+    }
+
     /// The field (a/G, φ/G) of the lists at target x with softening `eps`,
-    /// leaving out the particle `me`.
+    /// leaving out the particle `me`: the far field, the Newtonian pairs,
+    /// then the softened pairs one by one in list order.
     #[inline(always)]
     fn sum<K: Kernel>(
         &self,
@@ -114,126 +252,25 @@ impl Lists {
         me: usize,
         near_list: &mut Vec<u32>,
     ) -> (Vec3, f64) {
-        // The nodes in LANES independent sums (k mod LANES), so that the
-        // compiler can evaluate LANES far fields at once.
-        let mut lane_acc = [[0.0; LANES]; 3];
-        let mut lane_phi = [0.0; LANES];
-        let n = self.mass.len();
-        let full = n / LANES * LANES;
-        let q = &self.quad;
-        for base in (0..full).step_by(LANES) {
-            // Element-wise over the lanes, written out so that the compiler
-            // keeps each quantity in one vector register (the far field of
-            // `multipole::far_field`, lane by lane).
-            let lane = |v: &[f64]| -> [f64; LANES] { std::array::from_fn(|l| v[base + l]) };
-            let (cx, cy, cz, m) = (
-                lane(&self.com[0]),
-                lane(&self.com[1]),
-                lane(&self.com[2]),
-                lane(&self.mass),
-            );
-            let (qxx, qyy, qzz) = (lane(&q[0]), lane(&q[1]), lane(&q[2]));
-            let (qxy, qxz, qyz) = (lane(&q[3]), lane(&q[4]), lane(&q[5]));
-            let dx: [f64; LANES] = std::array::from_fn(|l| x[0] - cx[l]);
-            let dy: [f64; LANES] = std::array::from_fn(|l| x[1] - cy[l]);
-            let dz: [f64; LANES] = std::array::from_fn(|l| x[2] - cz[l]);
-            for l in 0..LANES {
-                let r2 = dx[l] * dx[l] + dy[l] * dy[l] + dz[l] * dz[l];
-                let inv_r2 = 1.0 / r2;
-                let inv_r = inv_r2.sqrt();
-                let inv_r3 = inv_r * inv_r2;
-                let inv_r5 = inv_r3 * inv_r2;
-                let qdx = qxx[l] * dx[l] + qxy[l] * dy[l] + qxz[l] * dz[l];
-                let qdy = qxy[l] * dx[l] + qyy[l] * dy[l] + qyz[l] * dz[l];
-                let qdz = qxz[l] * dx[l] + qyz[l] * dy[l] + qzz[l] * dz[l];
-                let dqd = dx[l] * qdx + dy[l] * qdy + dz[l] * qdz;
-                let radial = -m[l] * inv_r3 - 2.5 * dqd * inv_r5 * inv_r2;
-                lane_acc[0][l] += radial * dx[l] + qdx * inv_r5;
-                lane_acc[1][l] += radial * dy[l] + qdy * inv_r5;
-                lane_acc[2][l] += radial * dz[l] + qdz * inv_r5;
-                lane_phi[l] += -m[l] * inv_r - 0.5 * dqd * inv_r5;
-            }
-        }
-        for k in full..n {
-            let d = [
-                x[0] - self.com[0][k],
-                x[1] - self.com[1][k],
-                x[2] - self.com[2][k],
-            ];
-            let quad: Quadrupole = [q[0][k], q[1][k], q[2][k], q[3][k], q[4][k], q[5][k]];
-            let (a, p) = far_field(d, self.mass[k], &quad);
-            for c in 0..3 {
-                lane_acc[c][0] += a[c];
-            }
-            lane_phi[0] += p;
-        }
-        let sum = |v: [f64; LANES]| (v[0] + v[1]) + (v[2] + v[3]);
-        let mut acc = [sum(lane_acc[0]), sum(lane_acc[1]), sum(lane_acc[2])];
-        let mut phi = sum(lane_phi);
-        // Particles: the Newtonian pairs in lanes without branches (a pair
-        // inside either softening, or the target itself, weighs 0 there),
-        // then the softened pairs one by one.
-        let np = self.m.len();
-        let full = np / LANES * LANES;
-        let mut lane_acc = [[0.0; LANES]; 3];
-        let mut lane_phi = [0.0; LANES];
-        near_list.clear();
-        let newtonian = |j: usize| {
-            let d = [
-                x[0] - self.x[0][j],
-                x[1] - self.x[1][j],
-                x[2] - self.x[2][j],
-            ];
-            let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            let reach = eps.max(self.eps[j]);
-            let near = r2 < reach * reach || self.index[j] == me;
-            let (w, r2) = if near { (0.0, 1.0) } else { (self.m[j], r2) };
-            let inv = 1.0 / r2.sqrt();
-            (d, w * inv * inv * inv, -w * inv, near)
-        };
-        for base in (0..full).step_by(LANES) {
-            for l in 0..LANES {
-                let (d, mg, p, near) = newtonian(base + l);
-                for c in 0..3 {
-                    lane_acc[c][l] -= mg * d[c];
-                }
-                lane_phi[l] += p;
-                if near {
-                    near_list.push((base + l) as u32);
-                }
-            }
-        }
-        for j in full..np {
-            let (d, mg, p, near) = newtonian(j);
-            for c in 0..3 {
-                lane_acc[c][0] -= mg * d[c];
-            }
-            lane_phi[0] += p;
-            if near {
-                near_list.push(j as u32);
-            }
-        }
+        let (mut acc, mut phi) = self.far(x);
+        let (a, p) = self.newtonian(x, eps, me, near_list);
         for c in 0..3 {
-            acc[c] += sum(lane_acc[c]);
+            acc[c] += a[c];
         }
-        phi += sum(lane_phi);
+        phi += p;
         for &j in near_list.iter() {
-            let j = j as usize;
-            if self.index[j] == me {
+            let (b, l) = (&self.particles[j as usize / LANES], j as usize % LANES);
+            if b.index[l] == me {
                 continue;
             }
-            let d = [
-                x[0] - self.x[0][j],
-                x[1] - self.x[1][j],
-                x[2] - self.x[2][j],
-            ];
+            let d = [x[0] - b.x[0].0[l], x[1] - b.x[1].0[l], x[2] - b.x[2].0[l]];
             let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-            let (g, p) = soft.pair(r, eps, self.eps[j]);
-            let mg = self.m[j] * g;
+            let (g, p) = soft.pair(r, eps, b.eps.0[l]);
+            let mg = b.m.0[l] * g;
             for c in 0..3 {
                 acc[c] -= mg * d[c];
             }
-            phi += self.m[j] * p;
+            phi += b.m.0[l] * p;
         }
         (acc, phi)
     }
@@ -283,7 +320,7 @@ pub fn field_grouped<K: Kernel>(
             for tree in trees {
                 lists.0.collect(tree, group, opening, g_const);
             }
-            let listed = (lists.0.mass.len() + lists.0.m.len()) as u32;
+            let listed = lists.0.len() as u32;
             let members = &members[range.clone()];
             let mut out = Vec::with_capacity(members.len());
             let (lists, near_list) = (&lists.0, &mut lists.1);

@@ -17,6 +17,7 @@
 //! * [`walk`]: the walk with the geometric or relative (Springel 2005)
 //!   opening criterion, parallel over targets;
 //! * [`group_walk`]: the walk the run uses, once per group of targets;
+//! * [`lanes`]: four f64 lanes as one value, for the group walk's sums;
 //! * [`target_box`]: the boxes that describe a set of targets (a cut
 //!   through a tree) and the opening test made conservative over a box;
 //! * [`essential`]: the locally essential tree another rank needs, made
@@ -35,6 +36,7 @@ pub mod direct;
 pub mod distributed;
 pub mod essential;
 pub mod group_walk;
+pub mod lanes;
 pub mod multipole;
 pub mod octree;
 pub mod params;
