@@ -11,7 +11,9 @@
 //! lanes. At the same setting this is about twice as accurate as the
 //! per-target walk and faster (`consph bench gravity`).
 
-use super::lanes::{Mask, V4};
+use super::lanes::{Mask, Wide, V4};
+#[cfg(target_arch = "x86_64")]
+use super::lanes::{Xmm2, Ymm};
 use super::multipole::{far_field, Quadrupole};
 use super::octree::Octree;
 use super::target_box::{cut_boxes, TargetBox};
@@ -66,6 +68,72 @@ fn slot<B: Default>(blocks: &mut Vec<B>, k: usize) -> (&mut B, usize) {
         blocks.push(B::default());
     }
     (&mut blocks[k / LANES], k % LANES)
+}
+
+/// The far field at x of whole node blocks, lane by lane (the far field
+/// of `multipole::far_field`, one lane per list position mod [`LANES`]):
+/// the lanes of a/G (three) and φ/G.
+#[inline(always)]
+fn far_blocks<W: Wide>(nodes: &[NodeBlock], x: Vec3) -> [V4; 4] {
+    let zero = W::splat(0.0);
+    let (mut acc, mut phi) = ([zero; 3], zero);
+    let (half, one, two_and_half) = (W::splat(0.5), W::splat(1.0), W::splat(2.5));
+    let xs = [W::splat(x[0]), W::splat(x[1]), W::splat(x[2])];
+    for b in nodes {
+        let q = &b.quad;
+        let q = [
+            W::load(q[0]),
+            W::load(q[1]),
+            W::load(q[2]),
+            W::load(q[3]),
+            W::load(q[4]),
+            W::load(q[5]),
+        ];
+        let m = W::load(b.mass);
+        let c = [W::load(b.com[0]), W::load(b.com[1]), W::load(b.com[2])];
+        let (dx, dy, dz) = (xs[0] - c[0], xs[1] - c[1], xs[2] - c[2]);
+        let r2 = dx * dx + dy * dy + dz * dz;
+        let inv_r2 = one / r2;
+        let inv_r = inv_r2.sqrt();
+        let inv_r3 = inv_r * inv_r2;
+        let inv_r5 = inv_r3 * inv_r2;
+        let qdx = q[0] * dx + q[3] * dy + q[4] * dz;
+        let qdy = q[3] * dx + q[1] * dy + q[5] * dz;
+        let qdz = q[4] * dx + q[5] * dy + q[2] * dz;
+        let dqd = dx * qdx + dy * qdy + dz * qdz;
+        let radial = -m * inv_r3 - two_and_half * dqd * inv_r5 * inv_r2;
+        acc[0] = acc[0] + (radial * dx + qdx * inv_r5);
+        acc[1] = acc[1] + (radial * dy + qdy * inv_r5);
+        acc[2] = acc[2] + (radial * dz + qdz * inv_r5);
+        phi = phi + (-m * inv_r - half * dqd * inv_r5);
+    }
+    [acc[0].store(), acc[1].store(), acc[2].store(), phi.store()]
+}
+
+/// [`far_blocks`] in AVX2 vectors.
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn far_blocks_avx2(nodes: &[NodeBlock], x: Vec3) -> [V4; 4] {
+    far_blocks::<Ymm>(nodes, x)
+}
+
+/// [`far_blocks`] in the widest vectors the CPU has (the same bits in
+/// any: `CONSPH_SIMD=baseline` picks SSE2).
+#[inline(always)]
+fn far_blocks_best(nodes: &[NodeBlock], x: Vec3) -> [V4; 4] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if crate::simd::use_avx2() {
+            // SAFETY: `use_avx2` is true only when the CPU has AVX2.
+            return unsafe { far_blocks_avx2(nodes, x) };
+        }
+        far_blocks::<Xmm2>(nodes, x)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    far_blocks::<V4>(nodes, x)
 }
 
 /// The sum of the lanes, in a fixed order.
@@ -153,30 +221,9 @@ impl Lists {
     /// [`lane_sum`].
     #[inline(always)]
     fn far(&self, x: Vec3) -> (Vec3, f64) {
-        let mut acc = [V4::default(); 3];
-        let mut phi = V4::default();
         let full = self.n_nodes / LANES;
-        let (half, one, two_and_half) = (V4::splat(0.5), V4::splat(1.0), V4::splat(2.5));
-        let xs = [V4::splat(x[0]), V4::splat(x[1]), V4::splat(x[2])];
-        // The far field of `multipole::far_field`, lane by lane.
-        for b in &self.nodes[..full] {
-            let q = &b.quad;
-            let (dx, dy, dz) = (xs[0] - b.com[0], xs[1] - b.com[1], xs[2] - b.com[2]);
-            let r2 = dx * dx + dy * dy + dz * dz;
-            let inv_r2 = one / r2;
-            let inv_r = inv_r2.sqrt();
-            let inv_r3 = inv_r * inv_r2;
-            let inv_r5 = inv_r3 * inv_r2;
-            let qdx = q[0] * dx + q[3] * dy + q[4] * dz;
-            let qdy = q[3] * dx + q[1] * dy + q[5] * dz;
-            let qdz = q[4] * dx + q[5] * dy + q[2] * dz;
-            let dqd = dx * qdx + dy * qdy + dz * qdz;
-            let radial = -b.mass * inv_r3 - two_and_half * dqd * inv_r5 * inv_r2;
-            acc[0] = acc[0] + (radial * dx + qdx * inv_r5);
-            acc[1] = acc[1] + (radial * dy + qdy * inv_r5);
-            acc[2] = acc[2] + (radial * dz + qdz * inv_r5);
-            phi = phi + (-b.mass * inv_r - half * dqd * inv_r5);
-        }
+        let [a0, a1, a2, mut phi] = far_blocks_best(&self.nodes[..full], x);
+        let mut acc = [a0, a1, a2];
         if let Some(b) = self.nodes.get(full) {
             for l in 0..self.n_nodes % LANES {
                 let c = |v: V4| v.0[l];
@@ -352,4 +399,49 @@ pub fn field_grouped<K: Kernel>(
         f.interactions[i] = c;
     }
     f
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problems::Rng;
+
+    /// Each lane of the vectorised far field is the scalar
+    /// `multipole::far_field` summed over that lane's list positions in
+    /// order, bit for bit, in every vector width.
+    #[test]
+    fn far_field_lanes_are_the_scalar_sums() {
+        let mut rng = Rng::new(11);
+        let mut u = || rng.uniform() - 0.5;
+        let mut nodes = vec![NodeBlock::default(); 37];
+        for b in &mut nodes {
+            for l in 0..LANES {
+                for d in 0..3 {
+                    b.com[d].0[l] = u();
+                }
+                b.mass.0[l] = u() + 1.0;
+                for q in &mut b.quad {
+                    q.0[l] = 1e-2 * u();
+                }
+            }
+        }
+        let x = [2.1, -1.7, 0.9];
+        let mut want = [V4::default(); 4];
+        for b in &nodes {
+            for l in 0..LANES {
+                let c = |v: V4| v.0[l];
+                let d = [x[0] - c(b.com[0]), x[1] - c(b.com[1]), x[2] - c(b.com[2])];
+                let quad = b.quad.map(c);
+                let (a, p) = far_field(d, c(b.mass), &quad);
+                for k in 0..3 {
+                    want[k].0[l] += a[k];
+                }
+                want[3].0[l] += p;
+            }
+        }
+        assert_eq!(far_blocks::<V4>(&nodes, x), want);
+        assert_eq!(far_blocks_best(&nodes, x), want);
+        #[cfg(target_arch = "x86_64")]
+        assert_eq!(far_blocks::<Xmm2>(&nodes, x), want);
+    }
 }

@@ -136,6 +136,153 @@ impl Mask {
     }
 }
 
+/// A vector of [`LANES`] f64 that the far field is written for: [`V4`]
+/// itself (plain loops, which the compiler vectorises well only in short
+/// expressions), or machine vectors on x86-64 ([`Xmm2`] for the baseline
+/// build, [`Ymm`] for AVX2). Every implementation rounds lane by lane as
+/// the scalar operations do, so all give the same bits.
+pub trait Wide:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+{
+    /// The lanes of `v`.
+    fn load(v: V4) -> Self;
+    /// Back to [`V4`].
+    fn store(self) -> V4;
+    /// √ lane by lane.
+    fn sqrt(self) -> Self;
+    /// The same value in every lane.
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        Self::load(V4::splat(v))
+    }
+}
+
+impl Wide for V4 {
+    #[inline(always)]
+    fn load(v: V4) -> V4 {
+        v
+    }
+    #[inline(always)]
+    fn store(self) -> V4 {
+        self
+    }
+    #[inline(always)]
+    fn sqrt(self) -> V4 {
+        V4::sqrt(self)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+pub use x86::{Xmm2, Ymm};
+
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use super::{Wide, V4};
+    use std::arch::x86_64::*;
+    use std::ops::{Add, Div, Mul, Neg, Sub};
+
+    /// Two SSE2 vectors (x86-64's baseline).
+    #[derive(Clone, Copy)]
+    pub struct Xmm2([__m128d; 2]);
+
+    /// One AVX vector. Only for code compiled with AVX2 enabled (the
+    /// AVX2 instance of the group walk's far field): its operations are
+    /// AVX instructions.
+    #[derive(Clone, Copy)]
+    pub struct Ymm(__m256d);
+
+    macro_rules! ops {
+        ($t:ident, $trait:ident, $f:ident, |$a:ident, $b:ident| $e:expr) => {
+            impl $trait for $t {
+                type Output = $t;
+                #[inline(always)]
+                fn $f(self, o: $t) -> $t {
+                    let ($a, $b) = (self.0, o.0);
+                    // SAFETY: SSE2 is part of x86-64; `Ymm` is used only
+                    // where AVX2 is enabled and present (see its doc).
+                    $t(unsafe { $e })
+                }
+            }
+        };
+    }
+    /// An [`ops!`] of [`Xmm2`]: intrinsic `$i` on each half.
+    macro_rules! xmm2 {
+        ($trait:ident, $f:ident, $i:ident) => {
+            ops!(Xmm2, $trait, $f, |a, b| [$i(a[0], b[0]), $i(a[1], b[1])]);
+        };
+    }
+    xmm2!(Add, add, _mm_add_pd);
+    xmm2!(Sub, sub, _mm_sub_pd);
+    xmm2!(Mul, mul, _mm_mul_pd);
+    xmm2!(Div, div, _mm_div_pd);
+    ops!(Ymm, Add, add, |a, b| _mm256_add_pd(a, b));
+    ops!(Ymm, Sub, sub, |a, b| _mm256_sub_pd(a, b));
+    ops!(Ymm, Mul, mul, |a, b| _mm256_mul_pd(a, b));
+    ops!(Ymm, Div, div, |a, b| _mm256_div_pd(a, b));
+
+    impl Neg for Xmm2 {
+        type Output = Xmm2;
+        #[inline(always)]
+        fn neg(self) -> Xmm2 {
+            // SAFETY: SSE2 is part of x86-64.
+            unsafe {
+                let z = _mm_set1_pd(-0.0);
+                Xmm2([_mm_xor_pd(self.0[0], z), _mm_xor_pd(self.0[1], z)])
+            }
+        }
+    }
+
+    impl Neg for Ymm {
+        type Output = Ymm;
+        #[inline(always)]
+        fn neg(self) -> Ymm {
+            // SAFETY: as for the operations above.
+            unsafe { Ymm(_mm256_xor_pd(self.0, _mm256_set1_pd(-0.0))) }
+        }
+    }
+
+    impl Wide for Xmm2 {
+        #[inline(always)]
+        fn load(v: V4) -> Xmm2 {
+            // SAFETY: [f64; 4] and two __m128d have the same size.
+            Xmm2(unsafe { std::mem::transmute::<[f64; 4], [__m128d; 2]>(v.0) })
+        }
+        #[inline(always)]
+        fn store(self) -> V4 {
+            // SAFETY: as in `load`.
+            V4(unsafe { std::mem::transmute::<[__m128d; 2], [f64; 4]>(self.0) })
+        }
+        #[inline(always)]
+        fn sqrt(self) -> Xmm2 {
+            // SAFETY: SSE2 is part of x86-64.
+            unsafe { Xmm2([_mm_sqrt_pd(self.0[0]), _mm_sqrt_pd(self.0[1])]) }
+        }
+    }
+
+    impl Wide for Ymm {
+        #[inline(always)]
+        fn load(v: V4) -> Ymm {
+            // SAFETY: [f64; 4] and __m256d have the same size.
+            Ymm(unsafe { std::mem::transmute::<[f64; 4], __m256d>(v.0) })
+        }
+        #[inline(always)]
+        fn store(self) -> V4 {
+            // SAFETY: as in `load`.
+            V4(unsafe { std::mem::transmute::<__m256d, [f64; 4]>(self.0) })
+        }
+        #[inline(always)]
+        fn sqrt(self) -> Ymm {
+            // SAFETY: as for the operations above.
+            unsafe { Ymm(_mm256_sqrt_pd(self.0)) }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
