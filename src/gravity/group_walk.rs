@@ -15,6 +15,7 @@ use super::lanes::{Mask, Wide, V4};
 #[cfg(target_arch = "x86_64")]
 use super::lanes::{Xmm2, Ymm};
 use super::multipole::{far_field, Quadrupole};
+use super::near::Near;
 use super::octree::Octree;
 use super::target_box::{cut_boxes, TargetBox};
 use super::walk::{Field, Opening};
@@ -289,7 +290,7 @@ impl Lists {
 
     /// The field (a/G, φ/G) of the lists at target x with softening `eps`,
     /// leaving out the particle `me`: the far field, the Newtonian pairs,
-    /// then the softened pairs one by one in list order.
+    /// then the softened pairs in list order (a dense pass, [`Near`]).
     #[inline(always)]
     fn sum<K: Kernel>(
         &self,
@@ -297,28 +298,24 @@ impl Lists {
         x: Vec3,
         eps: f64,
         me: usize,
-        near_list: &mut Vec<u32>,
+        near: &mut Near,
     ) -> (Vec3, f64) {
         let (mut acc, mut phi) = self.far(x);
-        let (a, p) = self.newtonian(x, eps, me, near_list);
+        let (a, p) = self.newtonian(x, eps, me, &mut near.list);
         for c in 0..3 {
             acc[c] += a[c];
         }
         phi += p;
-        for &j in near_list.iter() {
-            let (b, l) = (&self.particles[j as usize / LANES], j as usize % LANES);
-            if b.index[l] == me {
-                continue;
+        near.clear();
+        for i in 0..near.list.len() {
+            let j = near.list[i] as usize;
+            let (b, l) = (&self.particles[j / LANES], j % LANES);
+            if b.index[l] != me {
+                let d = [x[0] - b.x[0].0[l], x[1] - b.x[1].0[l], x[2] - b.x[2].0[l]];
+                near.push(d, b.eps.0[l], b.m.0[l]);
             }
-            let d = [x[0] - b.x[0].0[l], x[1] - b.x[1].0[l], x[2] - b.x[2].0[l]];
-            let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-            let (g, p) = soft.pair(r, eps, b.eps.0[l]);
-            let mg = b.m.0[l] * g;
-            for c in 0..3 {
-                acc[c] -= mg * d[c];
-            }
-            phi += b.m.0[l] * p;
         }
+        near.add_to(soft, eps, &mut acc, &mut phi);
         (acc, phi)
     }
 }
@@ -362,7 +359,7 @@ pub fn field_grouped<K: Kernel>(
     );
     let per_group: Vec<Vec<(usize, Vec3, f64, u32)>> = groups
         .par_iter()
-        .map_init(<(Lists, Vec<u32>)>::default, |lists, (group, range)| {
+        .map_init(<(Lists, Near)>::default, |lists, (group, range)| {
             lists.0.clear();
             for tree in trees {
                 lists.0.collect(tree, group, opening, g_const);
@@ -370,7 +367,7 @@ pub fn field_grouped<K: Kernel>(
             let listed = lists.0.len() as u32;
             let members = &members[range.clone()];
             let mut out = Vec::with_capacity(members.len());
-            let (lists, near_list) = (&lists.0, &mut lists.1);
+            let (lists, near) = (&lists.0, &mut lists.1);
             crate::simd::best(
                 #[inline(always)]
                 || {
@@ -378,7 +375,7 @@ pub fn field_grouped<K: Kernel>(
                     // instance.
                     for &j in members {
                         let j = j as usize;
-                        let (a, p) = lists.sum(soft, pos[j], eps[j], index[j], near_list);
+                        let (a, p) = lists.sum(soft, pos[j], eps[j], index[j], near);
                         let a = [g_const * a[0], g_const * a[1], g_const * a[2]];
                         out.push((index[j], a, g_const * p, listed.saturating_sub(1)));
                     }
