@@ -17,6 +17,8 @@
 //! * [`walk`]: the walk with the geometric or relative (Springel 2005)
 //!   opening criterion, parallel over targets;
 //! * [`group_walk`]: the walk the run uses, once per group of targets;
+//! * [`lanes`]: four f64 lanes as one value, for the group walk's sums;
+//! * `near`: the group walk's softened pairs as a dense pass;
 //! * [`target_box`]: the boxes that describe a set of targets (a cut
 //!   through a tree) and the opening test made conservative over a box;
 //! * [`essential`]: the locally essential tree another rank needs, made
@@ -35,7 +37,9 @@ pub mod direct;
 pub mod distributed;
 pub mod essential;
 pub mod group_walk;
+pub mod lanes;
 pub mod multipole;
+mod near;
 pub mod octree;
 pub mod params;
 pub mod target_box;
