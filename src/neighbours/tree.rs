@@ -4,7 +4,10 @@
 //!
 //! A query for all particles within `radius` of a point asks kiddo for the
 //! groups whose bounding sphere can reach it, then filters their particles
-//! by distance. The tree is small (N / group size points), a query costs a
+//! by distance. The groups are held in classes of similar extent, one k-d
+//! tree each, and a class is asked with `radius` + its own largest extent:
+//! in a clustered set (a collapse's core inside its diffuse envelope) the
+//! few wide groups would otherwise widen every query to their size. The tree is small (N / group size points), a query costs a
 //! few dozen tree results instead of thousands, and the particles come out
 //! as contiguous index ranges, in index order. The particle arrays are kept
 //! in (Hilbert key, ID) order, a total order that does not depend on the
@@ -16,25 +19,65 @@ use crate::space::Group;
 use crate::space::{Boundary, Open, Periodic, SimBox};
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 
-/// Groups and a k-d tree over their centres.
+/// Groups and, per class of extent, a k-d tree over their centres.
 pub struct NeighbourTree {
-    tree: ImmutableKdTree<f64, 3>,
+    classes: Vec<Class>,
     groups: Vec<Group>,
     max_extent: f64,
     n_particles: usize,
     box_size: Option<Vec3>,
 }
 
+/// The groups of one class of extent: a k-d tree over their centres, their
+/// indices, and the largest extent among them.
+struct Class {
+    tree: ImmutableKdTree<f64, 3>,
+    index: Vec<u32>,
+    max_extent: f64,
+}
+
+/// Classes of extent span this factor each (a query of a class reaches at
+/// most this much farther than its narrowest group needs) ...
+const CLASS_FACTOR_LOG2: f64 = 2.0;
+/// ... and there are at most this many (the narrowest class takes the rest).
+const MAX_CLASSES: i64 = 6;
+
 impl NeighbourTree {
     /// Builds the tree over `groups`, which partition the particles. In a
     /// periodic box, positions lie in `[0, L)`.
     pub fn build(groups: &[Group], sim_box: &SimBox) -> NeighbourTree {
-        let centres: Vec<Vec3> = groups.iter().map(|g| g.centre).collect();
-        let tree = ImmutableKdTree::new_from_slice(&centres).expect("k-d tree construction");
+        let max_extent = groups.iter().map(|g| g.extent).fold(0.0, f64::max);
+        // Class 0 holds the widest groups, within CLASS_FACTOR of the widest.
+        let class_of = |e: f64| -> usize {
+            let k = ((max_extent / e).log2() / CLASS_FACTOR_LOG2).floor();
+            match k.is_finite() {
+                true => (k as i64).clamp(0, MAX_CLASSES - 1) as usize,
+                false => (MAX_CLASSES - 1) as usize,
+            }
+        };
+        let mut members: Vec<Vec<u32>> = vec![Vec::new(); MAX_CLASSES as usize];
+        for (i, g) in groups.iter().enumerate() {
+            members[class_of(g.extent)].push(i as u32);
+        }
+        let classes = members
+            .into_iter()
+            .filter(|m| !m.is_empty())
+            .map(|index| {
+                let centres: Vec<Vec3> = index.iter().map(|&i| groups[i as usize].centre).collect();
+                Class {
+                    tree: ImmutableKdTree::new_from_slice(&centres).expect("k-d tree construction"),
+                    max_extent: index
+                        .iter()
+                        .map(|&i| groups[i as usize].extent)
+                        .fold(0.0, f64::max),
+                    index,
+                }
+            })
+            .collect();
         NeighbourTree {
-            tree,
+            classes,
             groups: groups.to_vec(),
-            max_extent: groups.iter().map(|g| g.extent).fold(0.0, f64::max),
+            max_extent,
             n_particles: groups.last().map_or(0, |g| g.end),
             box_size: sim_box.periodic.then_some(sim_box.size),
         }
@@ -95,33 +138,31 @@ impl NeighbourTree {
         out: &mut Vec<u32>,
         segments: &mut Vec<Segment>,
     ) {
-        let reach = radius + self.max_extent;
-        let query = self.tree.query(&centre);
-        let found = match self.box_size {
-            Some(size) if reach < 0.5 * size[0].min(size[1]).min(size[2]) => query
-                .periodic_boundary_condition(&size)
-                .within::<SquaredEuclidean<f64>>(reach * reach)
-                .unsorted()
-                .execute(),
-            // A reach past half the box meets groups through two images:
-            // scan every group instead (the filter below is exact).
-            Some(_) => {
-                return self.filter(
-                    bnd,
-                    centre,
-                    radius,
-                    0..self.groups.len(),
-                    pos,
-                    out,
-                    segments,
-                );
+        // A reach past half the box meets groups through two images: scan
+        // every group instead (the filter below is exact).
+        if let Some(size) = self.box_size {
+            if radius + self.max_extent >= 0.5 * size[0].min(size[1]).min(size[2]) {
+                let all = 0..self.groups.len();
+                return self.filter(bnd, centre, radius, all, pos, out, segments);
             }
-            None => query
-                .within::<SquaredEuclidean<f64>>(reach * reach)
-                .unsorted()
-                .execute(),
-        };
-        let mut hits: Vec<u32> = found.into_iter().map(|r| r.item).collect();
+        }
+        let mut hits: Vec<u32> = Vec::new();
+        for class in &self.classes {
+            let reach = radius + class.max_extent;
+            let query = class.tree.query(&centre);
+            let found = match self.box_size {
+                Some(size) => query
+                    .periodic_boundary_condition(&size)
+                    .within::<SquaredEuclidean<f64>>(reach * reach)
+                    .unsorted()
+                    .execute(),
+                None => query
+                    .within::<SquaredEuclidean<f64>>(reach * reach)
+                    .unsorted()
+                    .execute(),
+            };
+            hits.extend(found.into_iter().map(|r| class.index[r.item as usize]));
+        }
         hits.sort_unstable();
         let hits = hits.into_iter().map(|g| g as usize);
         self.filter(bnd, centre, radius, hits, pos, out, segments)
