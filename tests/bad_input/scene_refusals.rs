@@ -170,3 +170,16 @@ fn nan_through_set_refused_and_blamed_on_the_set() {
     let line = refused_scene("nan_file", &with("courant = 0.15", "courant = nan"), &[]);
     assert_names(&line, &["DIR/scene.toml:18:", "time.courant", "NaN"]);
 }
+
+#[test]
+fn negative_sort_after_refused_naming_the_key_and_the_range() {
+    let line = refused_scene("sort_after", BASE, &["--set", "domain.sort_after=-0.5"]);
+    assert_names(
+        &line,
+        &[
+            "error: DIR/scene.toml: --set domain.sort_after=-0.5: ",
+            "domain.sort_after = -0.5",
+            "≥ 0",
+        ],
+    );
+}
