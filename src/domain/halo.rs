@@ -86,7 +86,7 @@ impl Halo {
     /// `groups`, `reach` and `tree` (the neighbour tree of this rank's
     /// particles) index this rank's particles, `store[self.local]`, which
     /// are in the global order. Ghosts already held stay; only the
-    /// missing ones travel, and each rank's ghosts stay in key order.
+    /// missing ones travel, and each rank's ghosts stay in its order.
     #[allow(clippy::too_many_arguments)]
     pub fn widen<B: Boundary>(
         &mut self,

@@ -56,7 +56,7 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
             bytes_sent_max: comm.max_u64(bytes),
             exported_nodes: comm.sum_u64(traffic.exported_nodes),
             exported_particles: comm.sum_u64(traffic.exported_particles),
-            sorted: st.sorted,
+            sorted: st.scratch.sorted,
         };
         if let Some(index) = snapshot {
             self.write_snapshot(index)?;

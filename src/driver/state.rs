@@ -82,9 +82,6 @@ pub struct State {
     /// Particle updates (active particles summed over the steps and the
     /// ranks) of the steps after the last sort by key.
     pub updates_since_sort: u64,
-    /// This step's decomposition sorted the particles by the keys of
-    /// their current positions (else they keep an earlier sort's order).
-    pub sorted: bool,
     /// The step's stage timers.
     pub timers: Timers,
     /// What the stages of this step leave for the later ones.
@@ -119,6 +116,9 @@ pub struct Scratch {
     /// After the kicks: every particle of every rank is synchronised (the
     /// block ends here).
     pub block_end: bool,
+    /// This step's decomposition sorted the particles by the keys of
+    /// their current positions (else they keep an earlier sort's order).
+    pub sorted: bool,
 }
 
 /// What the corrections hold between the stages of a step.
@@ -198,7 +198,6 @@ impl State {
             rebalance: true,
             sort_due: true,
             updates_since_sort: 0,
-            sorted: false,
             timers: Timers::default(),
             scratch: Scratch::default(),
         }

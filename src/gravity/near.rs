@@ -98,3 +98,39 @@ impl Near {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::WendlandC4;
+
+    /// Each pair's contribution is `Softening::pair`'s to the bit: inside
+    /// both softenings, inside one, outside both, and on the boundaries.
+    #[test]
+    fn pairs_are_softening_pair_to_the_bit() {
+        let soft = Softening::<WendlandC4>::new();
+        let mut near = Near::default();
+        for (r, eps_a, eps_b) in [
+            (0.01, 0.1, 0.2),
+            (0.15, 0.1, 0.2),
+            (0.15, 0.2, 0.1),
+            (0.3, 0.1, 0.2),
+            (0.1, 0.1, 0.2),
+            (0.2, 0.1, 0.2),
+            (0.2, 0.2, 0.2),
+            (1e-7, 0.05, 0.05),
+        ] {
+            let (g, p) = soft.pair(r, eps_a, eps_b);
+            near.clear();
+            near.push([r, 0.0, 0.0], eps_b, 1.5);
+            let (mut acc, mut phi) = ([0.0; 3], 0.0);
+            near.add_to(soft, eps_a, &mut acc, &mut phi);
+            let want = (0.0 - (1.5 * g) * r, 0.0 + 1.5 * p);
+            assert_eq!(
+                (acc[0].to_bits(), phi.to_bits()),
+                (want.0.to_bits(), want.1.to_bits()),
+                "r {r}, eps {eps_a}, {eps_b}"
+            );
+        }
+    }
+}

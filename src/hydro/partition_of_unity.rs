@@ -165,11 +165,7 @@ fn group_moments<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool>(
     if !g.range().any(|i| active[i]) {
         return vec![Moments::default(); g.range().len()];
     }
-    let h_max = g
-        .range()
-        .filter(|&i| active[i])
-        .map(|i| p.h[i])
-        .fold(0.0, f64::max);
+    let h_max = g.flagged_h_max(active, &p.h);
     cand.gather(tree, g.centre, g.extent + h_max, &p.pos, volume);
     if VEL {
         cand.fill_velocities(&p.vel, &p.mass);

@@ -113,3 +113,25 @@ fn radius_past_half_box_returns_everything_once() {
     tree.within([0.5; 3], 0.6, &pos, &mut got);
     assert_eq!(got, (0..500).collect::<Vec<u32>>());
 }
+
+/// A dense core inside a diffuse envelope (a collapse's clustering): the
+/// groups' extents span a factor of about 1000, so they fall into several
+/// classes of extent, each queried with its own reach; none may lose a
+/// neighbour, in the core or outside it.
+#[test]
+fn tree_matches_brute_force_clustered() {
+    let mut rnd = xorshift(5);
+    let mut pos: Vec<Vec3> = (0..2000).map(|_| [rnd(), rnd(), rnd()]).collect();
+    pos.extend((0..2000).map(|_| [0.5, 0.5, 0.5].map(|c| c + 1e-3 * (rnd() - 0.5))));
+    let sim_box = SimBox::bounding(&pos);
+    let (pos, tree) = sorted_tree(&pos, &sim_box, 16);
+    let mut centres = queries([1.0; 3]);
+    centres.extend((0..40).map(|_| [0.5, 0.5, 0.5].map(|c| c + 1e-3 * (rnd() - 0.5))));
+    for c in centres {
+        for &r in &[1e-4, 3e-4, 0.01, 0.2] {
+            let mut got = Vec::new();
+            tree.within(c, r, &pos, &mut got);
+            assert_eq!(got, brute(&Open, &pos, c, r), "at {c:?} r {r}");
+        }
+    }
+}

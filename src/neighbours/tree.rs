@@ -7,7 +7,8 @@
 //! by distance. The groups are held in classes of similar extent, one k-d
 //! tree each, and a class is asked with `radius` + its own largest extent:
 //! in a clustered set (a collapse's core inside its diffuse envelope) the
-//! few wide groups would otherwise widen every query to their size. The tree is small (N / group size points), a query costs a
+//! few wide groups would otherwise widen every query to their size. The
+//! trees are small (N / group size points), a query costs a
 //! few dozen tree results instead of thousands, and the particles come out
 //! as contiguous index ranges, in index order. The particle arrays are kept
 //! in (Hilbert key, ID) order, a total order that does not depend on the
@@ -36,8 +37,8 @@ struct Class {
     max_extent: f64,
 }
 
-/// Classes of extent span this factor each (a query of a class reaches at
-/// most this much farther than its narrowest group needs) ...
+/// Classes of extent span a factor 2^this each (a class's query adds at
+/// most 4 times the extent its narrowest group needs) ...
 const CLASS_FACTOR_LOG2: f64 = 2.0;
 /// ... and there are at most this many (the narrowest class takes the rest).
 const MAX_CLASSES: i64 = 6;
@@ -47,7 +48,8 @@ impl NeighbourTree {
     /// periodic box, positions lie in `[0, L)`.
     pub fn build(groups: &[Group], sim_box: &SimBox) -> NeighbourTree {
         let max_extent = groups.iter().map(|g| g.extent).fold(0.0, f64::max);
-        // Class 0 holds the widest groups, within CLASS_FACTOR of the widest.
+        // Class k holds the groups within 4^k to 4^(k+1) below the widest
+        // (class 0 the widest); the last class also takes every narrower one.
         let class_of = |e: f64| -> usize {
             let k = ((max_extent / e).log2() / CLASS_FACTOR_LOG2).floor();
             match k.is_finite() {

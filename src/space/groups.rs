@@ -23,6 +23,15 @@ impl Group {
     pub fn range(&self) -> std::ops::Range<usize> {
         self.start..self.end
     }
+
+    /// The largest `h` among the members flagged in `flags` (0 when none
+    /// is): the support a group query must add to the group's extent.
+    pub fn flagged_h_max(&self, flags: &[bool], h: &[f64]) -> f64 {
+        self.range()
+            .filter(|&i| flags[i])
+            .map(|i| h[i])
+            .fold(0.0, f64::max)
+    }
 }
 
 /// Splits particles sorted by key into leaves of at most `max_size`
@@ -120,17 +129,22 @@ mod tests {
     use crate::space::sort_order;
     use crate::space::SimBox;
 
-    #[test]
-    fn groups_cover_all_particles_once_and_are_compact() {
-        let n = 5000;
-        let mut s = 12345u64;
+    /// `n` points uniform in the unit cube (xorshift from `seed`).
+    fn uniform(n: usize, seed: u64) -> Vec<Vec3> {
+        let mut s = seed;
         let mut rnd = || {
             s ^= s << 13;
             s ^= s >> 7;
             s ^= s << 17;
             (s >> 11) as f64 / (1u64 << 53) as f64
         };
-        let pos: Vec<Vec3> = (0..n).map(|_| [rnd(), rnd(), rnd()]).collect();
+        (0..n).map(|_| [rnd(), rnd(), rnd()]).collect()
+    }
+
+    #[test]
+    fn groups_cover_all_particles_once_and_are_compact() {
+        let n = 5000;
+        let pos = uniform(n, 12345);
         let ids: Vec<u64> = (0..n as u64).collect();
         let b = SimBox {
             lo: [0.0; 3],
@@ -157,14 +171,7 @@ mod tests {
 
     #[test]
     fn chunks_and_refitted_groups_cover_every_particle_and_bound_it() {
-        let mut s = 99u64;
-        let mut rnd = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let mut pos: Vec<Vec3> = (0..1000).map(|_| [rnd(), rnd(), rnd()]).collect();
+        let mut pos = uniform(1000, 99);
         let mut groups = chunk_groups(&pos, 24);
         assert_eq!(groups.len(), 42); // 41 runs of 24 and one of 16
         for p in pos.iter_mut() {

@@ -214,7 +214,7 @@ pub fn store_groups<B>(cx: &Ctx<'_, B>, st: &State) -> Vec<Group> {
 /// ghosts (their order is an earlier sort's).
 fn ghost_groups(st: &State, range: std::ops::Range<usize>, size: usize) -> Vec<Group> {
     let pos = &st.parts.pos[range.clone()];
-    let groups = match st.sorted {
+    let groups = match st.scratch.sorted {
         true => {
             let keys: Vec<u64> = pos.iter().map(|&x| curve_key(x, &st.sim_box)).collect();
             build_groups(&keys, pos, size)

@@ -54,12 +54,12 @@ fn decompose<B>(cx: &Ctx<'_, B>, st: &mut State) -> Result<()> {
     }
     let tick = st.clock.tick;
     let active = locals.tick_end.iter().filter(|&&t| t == tick).count() as u64;
-    let updates = cx.comm.sum_u64(active);
-    let n_total = cx.comm.sum_u64(locals.len() as u64);
+    let sums = cx.comm.sum_u64s(&[active, locals.len() as u64]);
+    let (updates, n_total) = (sums[0], sums[1]);
     let due = (st.updates_since_sort + updates) as f64
         >= cx.plan.loaded.scene.domain.sort_after * n_total as f64;
-    st.sorted = std::mem::take(&mut st.sort_due) || st.rebalance || due;
-    if !st.sorted {
+    st.scratch.sorted = std::mem::take(&mut st.sort_due) || st.rebalance || due;
+    if !st.scratch.sorted {
         st.updates_since_sort += updates;
         keep_places(cx, st, locals);
         return Ok(());

@@ -98,11 +98,7 @@ pub fn build_corrections<K: Kernel, B: Boundary, C: Correction>(
             |(cand, scratch, nb), g| {
                 let mut data = vec![0.0; g.range().len() * stride];
                 let (mut fallbacks, mut pairs) = (0, 0);
-                let h_max = g
-                    .range()
-                    .filter(|&i| need[i])
-                    .map(|i| parts.h[i])
-                    .fold(0.0, f64::max);
+                let h_max = g.flagged_h_max(need, &parts.h);
                 if h_max == 0.0 {
                     return (data, 0, 0);
                 }
@@ -157,11 +153,7 @@ pub fn kernel_sums<K: Kernel, B: Boundary>(
             || (Candidates::default(), PairScratch::default()),
             |(cand, scratch), g| {
                 let mut out = vec![0.0; g.range().len()];
-                let h_max = g
-                    .range()
-                    .filter(|&i| need[i])
-                    .map(|i| parts.h[i])
-                    .fold(0.0, f64::max);
+                let h_max = g.flagged_h_max(need, &parts.h);
                 if h_max == 0.0 {
                     return (out, 0);
                 }

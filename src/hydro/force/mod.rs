@@ -201,11 +201,7 @@ pub fn hydro_forces<K: Kernel, B: Boundary, C: Correction>(
                     progress.advance(g.range().len() as u64);
                     return vec![ForceOut::default(); g.range().len()];
                 }
-                let g_hmax = g
-                    .range()
-                    .filter(|&i| active[i])
-                    .map(|i| parts.h[i])
-                    .fold(0.0, f64::max);
+                let g_hmax = g.flagged_h_max(active, &parts.h);
                 gath.idx.clear();
                 tree.candidates(bnd, g, g_hmax, &parts.pos, &parts.h, &mut gath.idx);
                 gath.fill(parts, pf, K::SIGMA);
