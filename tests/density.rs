@@ -201,7 +201,9 @@ fn pou_all<B: Boundary>(
     tree: &NeighbourTree,
 ) -> (Vec<Moments>, u64) {
     let all = vec![true; p.len()];
-    partition_of_unity::<WendlandC4, B, false, false>(bnd, p, groups, &all, tree, &())
+    let (moments, _, pairs) =
+        partition_of_unity::<WendlandC4, B, false, false>(bnd, p, groups, &all, tree, &());
+    (moments, pairs)
 }
 
 #[test]

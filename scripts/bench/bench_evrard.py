@@ -24,7 +24,7 @@ import numpy as np
 from consph import tools as ct
 
 SCENE = ct.REPO / "problems" / "evrard.toml"
-HYDRO = ("density", "eos", "pou", "force")
+HYDRO = ("density", "eos", "switches", "pou", "force")
 
 
 def measure(out: Path, n_particles: int, n: float, steps: int, ranks: int) -> dict:

@@ -92,8 +92,8 @@ REPO = Path(__file__).resolve().parents[2]
 SOD = REPO / "problems" / "sod.toml"
 EVRARD = REPO / "problems" / "evrard.toml"
 BINARY = REPO / "target" / "release" / "consph"
-STAGES = ("drift", "domain", "halo", "tree", "density", "eos", "pou", "force", "gravity",
-          "kick", "io")
+STAGES = ("drift", "domain", "halo", "tree", "density", "eos", "switches", "pou", "force",
+          "gravity", "kick", "io")
 LOOPS = ("density", "pou", "force")
 COMMON = {"time.courant": 0.2, "viscosity.alpha": 0.8, "viscosity.switch": "none",
           "viscosity.balsara": True, "viscosity.beta": 3.0, "viscosity.conductivity": 0.0,

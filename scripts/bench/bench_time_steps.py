@@ -28,8 +28,8 @@ from pathlib import Path
 from consph import tools as ct
 
 EVRARD = ct.REPO / "problems" / "evrard.toml"
-STAGES = ("domain", "halo", "tree", "density", "eos", "pou", "force", "gravity", "drift",
-          "kick", "io")
+STAGES = ("domain", "halo", "tree", "density", "eos", "switches", "pou", "force", "gravity",
+          "drift", "kick", "io")
 
 
 def measure(out: Path, n: int, end: float, stepping: str, ranks: int, threads: int) -> dict:

@@ -150,7 +150,7 @@ fn one<K: Kernel, B: Boundary>(
     let solve_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let all = vec![true; parts.len()];
-    let (_, pou_pairs) =
+    let (_, _, pou_pairs) =
         partition_of_unity::<K, B, false, false>(bnd, parts, groups, &all, tree, &());
     let pou_s = t.elapsed().as_secs_f64();
     // The M0 pass makes one query per group: time the queries alone.

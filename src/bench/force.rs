@@ -59,8 +59,8 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<()> {
          α = 1 + Balsara + conduction, {threads} thread(s)"
     );
     println!(
-        "{:>6} {:>9} {:>12} {:>10} {:>10} {:>12}",
-        "n", "force s", "pairs/s/c", "search %", "grad s", "pairs/part"
+        "{:>6} {:>9} {:>12} {:>10} {:>10} {:>11} {:>12}",
+        "n", "force s", "pairs/s/c", "search %", "grad s", "+moments s", "pairs/part"
     );
     for &nn in &args.neighbours {
         let h_max = 0.5 * (1.0 - 1e-12);
@@ -94,31 +94,41 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<()> {
         let search_s = t.elapsed().as_secs_f64();
         assert!(found > 0);
         // Best of three: the machine drifts and other jobs share it.
-        let mut force_s = f64::INFINITY;
-        let mut out = Vec::new();
-        for _ in 0..3 {
-            let t = Instant::now();
-            out = hydro_forces::<WendlandC4, _, NoCorrection>(
-                &bnd,
-                &p,
-                &groups,
-                &all,
-                &scatter,
-                &visc,
-                0.0,
-                &[],
-                &(),
-            );
-            force_s = force_s.min(t.elapsed().as_secs_f64());
+        // The loop alone, and with the moments it carries when a scene has
+        // no correction (in place of the gradient pass's M0, G, M1).
+        macro_rules! best_of_three {
+            ($mom:expr) => {{
+                let mut best = f64::INFINITY;
+                let mut out = Vec::new();
+                for _ in 0..3 {
+                    let t = Instant::now();
+                    out = hydro_forces::<WendlandC4, _, NoCorrection, $mom>(
+                        &bnd,
+                        &p,
+                        &groups,
+                        &all,
+                        &scatter,
+                        &visc,
+                        0.0,
+                        &[],
+                        &(),
+                    );
+                    best = best.min(t.elapsed().as_secs_f64());
+                }
+                (best, out)
+            }};
         }
+        let (force_s, out) = best_of_three!(false);
+        let (fused_s, _) = best_of_three!(true);
         let pairs: u64 = out.iter().map(|f| f.pairs as u64).sum();
         println!(
-            "{:>6} {:>9.3} {:>12.3e} {:>9.1}% {:>10.3} {:>12.1}",
+            "{:>6} {:>9.3} {:>12.3e} {:>9.1}% {:>10.3} {:>11.3} {:>12.1}",
             nn,
             force_s,
             pairs as f64 / force_s / threads as f64,
             100.0 * search_s / force_s,
             grad_s,
+            fused_s,
             pairs as f64 / n as f64
         );
     }

@@ -25,6 +25,9 @@ pub enum StageId {
     Correction,
     /// Equation of state: pressures and sound speeds.
     Eos,
+    /// The viscosity switches' inputs from the h solve's velocity sums:
+    /// ∇·v, |∇×v|, the Balsara factors (and ζ), on the ghosts too.
+    Switches,
     /// The partition-of-unity pass: M0, its gradient, M1 (and with gas
     /// ∇·v, ∇×v and the viscosity switch).
     PartitionOfUnity,
@@ -40,7 +43,7 @@ pub enum StageId {
 
 impl StageId {
     /// Every stage, in the order of their columns' names.
-    pub const ALL: [StageId; 12] = [
+    pub const ALL: [StageId; 13] = [
         StageId::Drift,
         StageId::Domain,
         StageId::Halo,
@@ -48,6 +51,7 @@ impl StageId {
         StageId::Density,
         StageId::Correction,
         StageId::Eos,
+        StageId::Switches,
         StageId::PartitionOfUnity,
         StageId::Force,
         StageId::Gravity,
@@ -65,6 +69,7 @@ impl StageId {
             StageId::Density => "density",
             StageId::Correction => "correction",
             StageId::Eos => "eos",
+            StageId::Switches => "switches",
             StageId::PartitionOfUnity => "pou",
             StageId::Force => "force",
             StageId::Gravity => "gravity",
@@ -90,9 +95,14 @@ impl StageId {
                  particle's corrected-gradient matrix after the M0 pass (fallbacks counted)"
             }
             StageId::Eos => "pressure and sound speed per particle; ghosts refreshed",
+            StageId::Switches => {
+                "∇·v and |∇×v| (and ζ) from the h solve's sums at the final H; Balsara \
+                 factors; ghosts refreshed"
+            }
             StageId::PartitionOfUnity => "M0, its gradient G and first moment M1 per particle",
             StageId::Force => {
-                "pressure (grad-h) + viscosity (+ conduction) over r < max(H_a, H_b), du/dt"
+                "pressure (grad-h) + viscosity (+ conduction) over r < max(H_a, H_b), du/dt; \
+                 with no correction also M0, G and M1 over r < H_a"
             }
             StageId::Gravity => {
                 "octree with quadrupoles, essential trees from every rank, softened walk; \

@@ -10,6 +10,7 @@ use crate::diagnostics::Timers;
 use crate::domain::{Halo, KeySplit};
 use crate::hydro::correction::Built;
 use crate::hydro::density::DensityReport;
+use crate::hydro::velocity_gradients::VelocitySums;
 use crate::integrate::Clock;
 use crate::math::Vec3;
 use crate::neighbours::{NeighbourTree, ScatterTree};
@@ -101,6 +102,11 @@ pub struct Scratch {
     /// |∇×v| of this rank's particles (hydrodynamics), for the Balsara
     /// switch.
     pub curl: Vec<f64>,
+    /// The velocity sums of the h solve at each active particle's final H
+    /// (this rank's particles; with [`RunPlan::fused_moments`]).
+    ///
+    /// [`RunPlan::fused_moments`]: RunPlan::fused_moments
+    pub velocity: Vec<VelocitySums>,
     /// The consistency correction's state within a step.
     pub correction: CorrectionState,
     /// With `output.force_fields`, per particle of this rank: the

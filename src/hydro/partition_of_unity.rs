@@ -1,5 +1,8 @@
-//! The partition-of-unity pass (docs/design.md §3), for scenes whose force loop
-//! does not carry it (the density-only scene).
+//! The partition-of-unity pass (docs/design.md §3). With hydrodynamics and
+//! no correction the force loop carries these sums instead
+//! ([`crate::hydro::force`]) and the h solve the velocity gradients; this
+//! pass serves the corrected schemes, whose operators need M0 before the
+//! forces, and the density-only scene.
 //!
 //! With V_b = m_b / ρ_b:
 //! * M0_a = Σ_b V_b W(r_ab, H_a), self term included — 1 for an exact
@@ -10,19 +13,14 @@
 //! * M1_a = |Σ_b V_b (x_b − x_a) W_ab| / H_a — 0 at first-order consistency.
 //!
 //! With hydrodynamics the same pass gives the velocity divergence and curl
-//! for the viscosity switches (Price 2012, eqs. 116–117, with the grad-h
-//! factor): ∇·v_a = −1/(Ω_a ρ_a) Σ_b m_b v_ab · ∇_a W_ab(H_a), and ∇×v_a
-//! likewise with v_ab × ∇_a W_ab.
-//!
-//! With adaptive gravitational softening (ε = H) it also sums the ζ term of
-//! Price & Monaghan (2007, eq. 27), written for the support radius H
-//! (∂H/∂ρ = −H/(3ρ)) with ∂φ/∂ε = D(q)/ε² ([`crate::kernel::softening`]):
-//! ζ_a = −1/(3 ρ_a H_a) Σ_{b≠a} m_b D(r_ab / H_a).
+//! for the viscosity switches, and with adaptive softening ζ
+//! ([`crate::hydro::velocity_gradients`]), over the same near lists.
 
 use crate::hydro::density::{lane_sum, select_within, PairScratch, LANES};
+use crate::hydro::velocity_gradients::{velocity_sums, VelocitySums};
 use crate::kernel::Kernel;
 use crate::kernel::Softening;
-use crate::math::{norm, Vec3};
+use crate::math::norm;
 use crate::neighbours::{Candidates, NeighbourTree};
 use crate::particles::Particles;
 use crate::progress::Progress;
@@ -41,34 +39,17 @@ pub struct Moments {
     pub m1: f64,
     /// Kernel evaluations inside the support.
     pub count: u32,
-    /// Σ_b m_b f'(q)/q v_ab · (x_b − x_a), in units of σ/H⁵ from
-    /// [`moments`]; ∇·v after [`partition_of_unity`] with velocities.
-    pub div_sum: f64,
     /// Distance to the nearest other particle inside H (H when there is
-    /// none); in units of (m_a/ρ_a)^{1/3} after [`partition_of_unity`].
+    /// none); in units of (m_a/ρ_a)^{1/3} once stored ([`store_moments`]).
     pub min_sep: f64,
-    /// |Σ_b m_b f'(q)/q v_ab × (x_b − x_a)|, in units of σ/H⁵ from
-    /// [`moments`]; |∇×v| after [`partition_of_unity`] with velocities.
-    pub curl_sum: f64,
-    /// Σ_{b≠a} m_b D(q) with `ZETA` (the softening's ∂φ/∂ε shape).
-    pub zeta_sum: f64,
 }
 
-/// The moments of a particle at `xa` with support `h` over candidates whose
-/// weights are volumes m_b / ρ_b; with `ZETA` (which needs `VEL`, for the
-/// masses) also the softening sum of ζ.
+/// The moments of a particle at `xa` with support `h` over its near list
+/// `scratch` (selected within `h`, with displacements), whose weights are
+/// volumes m_b / ρ_b.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-pub fn moments<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool>(
-    bnd: &B,
-    xa: Vec3,
-    va: Vec3,
-    h: f64,
-    c: &Candidates,
-    scratch: &mut PairScratch,
-    soft: Softening<K>,
-) -> Moments {
-    let k = select_within(bnd, xa, h, c, scratch, true);
+pub fn moments<K: Kernel>(h: f64, scratch: &PairScratch) -> Moments {
+    let k = scratch.len;
     let h2 = h * h;
     let inv_h2 = 1.0 / h2;
     let (r2s, ws) = (&scratch.r2[..k], &scratch.w[..k]);
@@ -79,10 +60,6 @@ pub fn moments<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool>(
     let mut m0 = [0.0; LANES];
     let mut g = [[0.0; LANES]; 3];
     let mut m1 = [[0.0; LANES]; 3];
-    let mut div = [0.0; LANES];
-    let mut curl = [[0.0; LANES]; 3];
-    let mut zeta = [0.0; LANES];
-    let slots = scratch.slots();
     let min_r2 = r2s
         .iter()
         .copied()
@@ -93,28 +70,14 @@ pub fn moments<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool>(
     // constant of the unrolled body, so that the accumulators stay in
     // registers (a lane picked at run time kept them in memory).
     let full = k / LANES * LANES;
-    let [vx, vy, vz, mb] = &c.vel_mass;
     // The term of pair j in lane l (a macro, not a closure: a closure
     // would not inline into the AVX2 build).
     macro_rules! term {
         ($l:expr, $j:expr) => {{
             let (l, j): (usize, usize) = ($l, $j);
             let q = (r2s[j] * inv_h2).sqrt().min(1.0);
-            let dfq = K::df_over_q(q);
             let f = ws[j] * K::f(q);
-            let df = ws[j] * dfq;
-            if VEL {
-                let s = slots[j] as usize;
-                let (ux, uy, uz) = (va[0] - vx[s], va[1] - vy[s], va[2] - vz[s]);
-                let md = mb[s] * dfq;
-                div[l] += md * (ux * dx[j] + uy * dy[j] + uz * dz[j]);
-                curl[0][l] += md * (uy * dz[j] - uz * dy[j]);
-                curl[1][l] += md * (uz * dx[j] - ux * dz[j]);
-                curl[2][l] += md * (ux * dy[j] - uy * dx[j]);
-                if ZETA && r2s[j] > 0.0 {
-                    zeta[l] += mb[s] * soft.table().deps_shape(q);
-                }
-            }
+            let df = ws[j] * K::df_over_q(q);
             m0[l] += f;
             g[0][l] -= df * dx[j];
             g[1][l] -= df * dy[j];
@@ -142,11 +105,23 @@ pub fn moments<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool>(
         m1: sigma_h3 / h * norm(first),
         count: k as u32,
         min_sep: min_r2.sqrt(),
-        div_sum: lane_sum(div),
-        curl_sum: norm([lane_sum(curl[0]), lane_sum(curl[1]), lane_sum(curl[2])]),
-        zeta_sum: lane_sum(zeta),
     }
 }
+
+/// Stores the moments `m` of particle `i` (M0, M1, G, the nearest
+/// separation in units of (m_a/ρ_a)^{1/3}) and adds its kernel
+/// evaluations to `parts.work`.
+pub fn store_moments(parts: &mut Particles, i: usize, m: &Moments) {
+    parts.m0[i] = m.m0;
+    parts.m1[i] = m.m1;
+    parts.grad_m0[i] = m.grad;
+    parts.work[i] += m.count as u64;
+    parts.min_sep[i] = m.min_sep / (parts.mass[i] / parts.rho[i]).cbrt();
+}
+
+/// What one member gives: its moments, and with velocities its raw
+/// velocity sums.
+type MemberOut = (Moments, VelocitySums);
 
 /// The moments of one group's members, from one shared query.
 #[inline(always)]
@@ -161,9 +136,9 @@ fn group_moments<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool>(
     cand: &mut Candidates,
     scratch: &mut PairScratch,
     soft: Softening<K>,
-) -> Vec<Moments> {
+) -> Vec<MemberOut> {
     if !g.range().any(|i| active[i]) {
-        return vec![Moments::default(); g.range().len()];
+        return vec![MemberOut::default(); g.range().len()];
     }
     let h_max = g.flagged_h_max(active, &p.h);
     cand.gather(tree, g.centre, g.extent + h_max, &p.pos, volume);
@@ -175,15 +150,19 @@ fn group_moments<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool>(
     let mut out = Vec::with_capacity(g.range().len());
     for i in g.range() {
         if !active[i] {
-            out.push(Moments::default());
+            out.push(MemberOut::default());
             continue;
         }
-        let (x, v, h) = (p.pos[i], p.vel[i], p.h[i]);
-        out.push(if bnd.contains_ball(x, h) {
-            moments::<K, Open, VEL, ZETA>(&Open, x, v, h, cand, scratch, soft)
-        } else {
-            moments::<K, B, VEL, ZETA>(bnd, x, v, h, cand, scratch, soft)
-        });
+        let (x, h) = (p.pos[i], p.h[i]);
+        match bnd.contains_ball(x, h) {
+            true => select_within(&Open, x, h, cand, scratch, true),
+            false => select_within(bnd, x, h, cand, scratch, true),
+        };
+        let v = match VEL {
+            true => velocity_sums::<K, ZETA>(p.vel[i], h, cand, scratch, soft),
+            false => VelocitySums::default(),
+        };
+        out.push((moments::<K>(h, scratch), v));
     }
     out
 }
@@ -194,10 +173,10 @@ fn group_moments<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool>(
 /// keep their stored ones), with M0, M1, G and the nearest separation also
 /// stored in `parts` and the kernel evaluations added to `parts.work`;
 /// needs final H and ρ of all particles. With `VEL`, also ∇·v (stored in
-/// `parts.div_v`) and |∇×v| (returned in the moments' `curl_sum`, converted);
-/// needs Ω and the velocities then. With `ZETA` (and `VEL`), ζ of adaptive
-/// softening (stored in `parts.zeta`). Returns the kernel evaluations done
-/// too.
+/// `parts.div_v`) and |∇×v| (returned, in group order; empty without
+/// `VEL`); needs Ω and the velocities then. With `ZETA` (and `VEL`), ζ of
+/// adaptive softening (stored in `parts.zeta`). Returns the kernel
+/// evaluations done too.
 pub fn partition_of_unity<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool>(
     bnd: &B,
     parts: &mut Particles,
@@ -205,12 +184,12 @@ pub fn partition_of_unity<K: Kernel, B: Boundary, const VEL: bool, const ZETA: b
     active: &[bool],
     tree: &NeighbourTree,
     progress: &impl Progress,
-) -> (Vec<Moments>, u64) {
+) -> (Vec<Moments>, Vec<f64>, u64) {
     assert!(VEL || !ZETA, "ζ needs the masses of the velocity pass");
     let soft = Softening::<K>::new();
     let p: &Particles = parts;
     let volume: Vec<f64> = p.mass.iter().zip(&p.rho).map(|(m, r)| m / r).collect();
-    let per_group: Vec<Vec<Moments>> = groups
+    let per_group: Vec<Vec<MemberOut>> = groups
         .par_iter()
         .map_init(
             || (Candidates::default(), PairScratch::default()),
@@ -229,31 +208,33 @@ pub fn partition_of_unity<K: Kernel, B: Boundary, const VEL: bool, const ZETA: b
             },
         )
         .collect();
-    let mut per_group = per_group;
-    for (g, m) in groups.iter().zip(per_group.iter_mut()) {
-        for (i, mi) in g.range().zip(m.iter_mut()) {
-            if !active[i] {
-                continue;
-            }
-            parts.m0[i] = mi.m0;
-            parts.m1[i] = mi.m1;
-            parts.grad_m0[i] = mi.grad;
-            parts.work[i] += mi.count as u64;
-            mi.min_sep /= (parts.mass[i] / parts.rho[i]).cbrt();
-            parts.min_sep[i] = mi.min_sep;
-            if VEL {
-                let h = parts.h[i];
-                let scale = K::SIGMA / (h.powi(5) * parts.omega[i] * parts.rho[i]);
-                mi.div_sum *= scale;
-                mi.curl_sum *= scale;
-                parts.div_v[i] = mi.div_sum;
-            }
+    let mut all = Vec::with_capacity(per_group.iter().map(Vec::len).sum());
+    let mut curl = Vec::new();
+    let members = groups.iter().flat_map(|g| g.range());
+    for (i, (m, v)) in members.zip(per_group.into_iter().flatten()) {
+        if !active[i] {
+            all.push(m);
+            curl.push(0.0);
+            continue;
+        }
+        store_moments(parts, i, &m);
+        let m = Moments {
+            min_sep: parts.min_sep[i],
+            ..m
+        };
+        if VEL {
+            let grads = v.finish::<K>(parts.h[i], parts.omega[i], parts.rho[i]);
+            parts.div_v[i] = grads.div_v;
+            curl.push(grads.curl_v);
             if ZETA {
-                parts.zeta[i] = -mi.zeta_sum / (3.0 * parts.rho[i] * parts.h[i]);
+                parts.zeta[i] = grads.zeta;
             }
         }
+        all.push(m);
     }
-    let all: Vec<Moments> = per_group.into_iter().flatten().collect();
+    if !VEL {
+        curl.clear();
+    }
     let pairs = all.iter().map(|m| m.count as u64).sum();
-    (all, pairs)
+    (all, curl, pairs)
 }

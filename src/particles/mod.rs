@@ -29,8 +29,8 @@ particle_fields! {
     id: u64 = 0, Core, ghost = true, record = true;
     /// Positions.
     pos: Vec3 = [0.0; 3], Core, ghost = true, record = true;
-    /// Velocities.
-    vel: Vec3 = [0.0; 3], Core, ghost = false, record = true;
+    /// Velocities (in ghosts: the h solve sums the velocity gradients).
+    vel: Vec3 = [0.0; 3], Core, ghost = true, record = true;
     /// Masses.
     mass: f64 = 0.0, Core, ghost = true, record = true;
     /// Specific internal energy.

@@ -66,6 +66,16 @@ impl RunPlan {
     pub fn needs_density(&self) -> bool {
         self.hydro.is_some() || self.gravity.is_none()
     }
+
+    /// True when no pass of its own computes the partition-of-unity
+    /// moments: with gas and no correction the h solve sums the velocity
+    /// gradients (and ζ) at each particle's final H, and the force loop M0,
+    /// G and M1 (docs/design.md §3). The corrected schemes need M0 before
+    /// the forces, and a density-only scene has no force loop.
+    pub fn fused_moments(&self) -> bool {
+        self.hydro.is_some()
+            && self.loaded.scene.sph.correction == crate::hydro::correction::CorrectionKind::None
+    }
 }
 
 /// The hydrodynamics of a run.

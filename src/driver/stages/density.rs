@@ -26,15 +26,23 @@ const HALO_REACH: f64 = 1.4;
 /// list it needed.
 const HALO_WIDEN: f64 = 1.25;
 
-/// The h solve with kernel `K`.
-pub struct DensityStage<K>(PhantomData<K>);
+/// The h solve with kernel `K`; with `VEL` it also sums the velocity
+/// gradients at each particle's final H (ζ's too with `ZETA`), for the
+/// viscosity switches ([`RunPlan::fused_moments`]).
+pub struct DensityStage<K, const VEL: bool = false, const ZETA: bool = false>(PhantomData<K>);
 
 /// The stage when the plan needs densities: with gas, or without gravity
 /// (a density-only scene). Gravity with fixed softening and no gas needs
 /// none.
 pub fn of<K: Kernel, B: Boundary>(plan: &RunPlan) -> Option<super::BoxedStage<K, B>> {
-    plan.needs_density()
-        .then(|| Box::new(DensityStage::<K>::new()) as super::BoxedStage<K, B>)
+    if !plan.needs_density() {
+        return None;
+    }
+    Some(match (plan.fused_moments(), plan.adaptive_softening()) {
+        (false, _) => Box::new(DensityStage::<K>::new()),
+        (true, false) => Box::new(DensityStage::<K, true, false>(PhantomData)),
+        (true, true) => Box::new(DensityStage::<K, true, true>(PhantomData)),
+    })
 }
 
 impl<K: Kernel> DensityStage<K> {
@@ -60,7 +68,9 @@ pub fn h_max(sim_box: &SimBox) -> f64 {
     }
 }
 
-impl<K: Kernel, B: Boundary> Stage<K, B> for DensityStage<K> {
+impl<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool> Stage<K, B>
+    for DensityStage<K, VEL, ZETA>
+{
     fn id(&self) -> StageId {
         StageId::Density
     }
@@ -97,6 +107,11 @@ impl<K: Kernel, B: Boundary> Stage<K, B> for DensityStage<K> {
             .filter(|&k| st.groups[k].range().any(|i| todo[i]))
             .collect();
         let bar = cx.stage_bar("density: h solve", st.halo.local.len());
+        if VEL {
+            let v = &mut st.scratch.velocity;
+            v.clear();
+            v.resize(st.halo.local.len(), Default::default());
+        }
         let local_tree = st.timers.time(StageId::Tree, || {
             NeighbourTree::build(&st.groups, &st.sim_box)
         });
@@ -116,7 +131,7 @@ impl<K: Kernel, B: Boundary> Stage<K, B> for DensityStage<K> {
                 reach: &store_reach,
                 pending: &store_todo,
             };
-            let out = solve_density_within::<K, B>(
+            let out = solve_density_within::<K, B, VEL, ZETA>(
                 &cx.bnd,
                 &mut st.parts,
                 &groups,
@@ -129,6 +144,9 @@ impl<K: Kernel, B: Boundary> Stage<K, B> for DensityStage<K> {
             let out = cx.comm.agree(out)?;
             let c = &mut st.scratch.computed;
             c.density = c.density.merge(out.report);
+            for &(i, s) in &out.velocity {
+                st.scratch.velocity[i - own.start] = s;
+            }
             // A member short of neighbours asks for what it lacked, and a
             // margin; it alone is solved again.
             todo.fill(false);

@@ -3,21 +3,25 @@
 //! adaptive softening's ζ term), storing a, du/dt and each one's step from
 //! the hydrodynamic criteria in `dt_target`: C H / v_sig, and C u / |du/dt|
 //! where u falls (an ideal gas). The acceleration criterion comes after
-//! gravity (`step_limits.rs`).
+//! gravity (`step_limits.rs`). With no correction the loop also gives M0,
+//! G and M1 of the active particles, and the step's partition-of-unity
+//! statistics ([`RunPlan::fused_moments`]; else `partition.rs`).
 
 use super::Stage;
-use crate::diagnostics::StageId;
+use crate::diagnostics::{pou_stats, StageId};
 use crate::driver::{Ctx, State};
 use crate::hydro::correction::{self as c, Correction, CorrectionKind};
 use crate::hydro::force::{hydro_forces, ViscosityParams};
+use crate::hydro::partition_of_unity::store_moments;
 use crate::kernel::Kernel;
 use crate::scene::RunPlan;
 use crate::space::Boundary;
 use crate::Result;
 use std::marker::PhantomData;
 
-/// The force loop with kernel `K` and the gradients of scheme `C`.
-struct ForceStage<K, C> {
+/// The force loop with kernel `K` and the gradients of scheme `C`; with
+/// `MOM` it carries the partition-of-unity moments.
+struct ForceStage<K, C, const MOM: bool> {
     visc: ViscosityParams,
     /// (G/2) with adaptive softening, else 0.
     zeta_factor: f64,
@@ -41,8 +45,8 @@ pub fn of<K: Kernel, B: Boundary>(plan: &RunPlan) -> Option<super::BoxedStage<K,
     let visc = hydro.viscosity.clone();
     let energy = hydro.eos.has_energy_equation();
     macro_rules! with {
-        ($C:ty) => {
-            Box::new(ForceStage::<K, $C> {
+        ($C:ty, $mom:expr) => {
+            Box::new(ForceStage::<K, $C, $mom> {
                 visc,
                 zeta_factor,
                 energy,
@@ -51,19 +55,20 @@ pub fn of<K: Kernel, B: Boundary>(plan: &RunPlan) -> Option<super::BoxedStage<K,
         };
     }
     Some(match plan.loaded.scene.sph.correction {
-        CorrectionKind::Cspm => with!(c::Cspm),
-        CorrectionKind::Fpm => with!(c::Fpm),
-        CorrectionKind::Iad => with!(c::Iad),
-        CorrectionKind::Iad0 => with!(c::Iad0),
-        CorrectionKind::Msph => with!(c::Msph),
-        CorrectionKind::Kgf => with!(c::Kgf),
-        CorrectionKind::None | CorrectionKind::Shepard | CorrectionKind::ConsistentShepard => {
-            with!(c::NoCorrection)
+        CorrectionKind::Cspm => with!(c::Cspm, false),
+        CorrectionKind::Fpm => with!(c::Fpm, false),
+        CorrectionKind::Iad => with!(c::Iad, false),
+        CorrectionKind::Iad0 => with!(c::Iad0, false),
+        CorrectionKind::Msph => with!(c::Msph, false),
+        CorrectionKind::Kgf => with!(c::Kgf, false),
+        CorrectionKind::None => with!(c::NoCorrection, true),
+        CorrectionKind::Shepard | CorrectionKind::ConsistentShepard => {
+            with!(c::NoCorrection, false)
         }
     })
 }
 
-impl<K: Kernel, B: Boundary, C: Correction> Stage<K, B> for ForceStage<K, C> {
+impl<K: Kernel, B: Boundary, C: Correction, const MOM: bool> Stage<K, B> for ForceStage<K, C, MOM> {
     fn id(&self) -> StageId {
         StageId::Force
     }
@@ -80,7 +85,7 @@ impl<K: Kernel, B: Boundary, C: Correction> Stage<K, B> for ForceStage<K, C> {
             _ => &st.scratch.correction.built.data[..],
         };
         let scatter = st.scratch.scatter.as_ref().expect("the scatter tree");
-        let out = hydro_forces::<K, B, C>(
+        let out = hydro_forces::<K, B, C, MOM>(
             &cx.bnd,
             &st.parts,
             &groups,
@@ -122,8 +127,15 @@ impl<K: Kernel, B: Boundary, C: Correction> Stage<K, B> for ForceStage<K, C> {
                 dt = dt.min(courant * p.u[i] / -p.du_dt[i]);
             }
             st.dt_target[k] = dt;
+            if MOM {
+                store_moments(p, i, &f.moments);
+                pairs += f.moments.count as u64;
+            }
         }
         st.scratch.computed.work += pairs;
+        if MOM {
+            st.scratch.computed.pou = pou_stats(cx.comm, &st.parts, own);
+        }
         Ok(())
     }
 }

@@ -27,6 +27,7 @@ mod partition;
 mod scatter_halo;
 mod shepard;
 mod step_limits;
+mod switches;
 
 pub use density::{h_max, DensityStage};
 pub use domain::{global_bounding, DomainStage};
@@ -81,6 +82,7 @@ impl<K: Kernel, B: Boundary> Sequence<K, B> {
             shepard::of(plan),
             eos::of(plan),
             scatter_halo::of(plan),
+            switches::of(plan),
             partition::of(plan),
             matrix_correction::of(plan),
             force::of(plan),

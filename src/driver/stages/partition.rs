@@ -1,17 +1,19 @@
-//! The partition-of-unity stage: M0, its gradient G and first moment M1 of
-//! the active particles (stored in the particles), with M0 of a Shepard
-//! scheme for the kernel W/S; with gas the same pass gives ∇·v and |∇×v|
-//! (and ζ with adaptive softening), and the Balsara factors follow
-//! (Balsara 1995; 1 when the switch is off), refreshed on the ghosts.
-//! The statistics over every rank's particles go into the step's figures.
+//! The partition-of-unity stage (a density-only scene, or gas with a
+//! correction; with none the force loop and the h solve carry its sums,
+//! `switches.rs`): M0, its gradient G and first moment M1 of the active
+//! particles (stored in the particles), with M0 of a Shepard scheme for
+//! the kernel W/S; with gas the same pass gives ∇·v and |∇×v| (and ζ with
+//! adaptive softening), and the Balsara factors follow (Balsara 1995; 1
+//! when the switch is off), refreshed on the ghosts. The statistics over
+//! every rank's particles go into the step's figures.
 
 use super::shepard::shepard_m0;
+use super::switches::viscosity_switch;
 use super::Stage;
 use crate::diagnostics::{pou_stats, StageId};
 use crate::driver::{Ctx, State};
 use crate::hydro::force::ViscosityParams;
 use crate::hydro::partition_of_unity::partition_of_unity;
-use crate::hydro::switches::balsara;
 use crate::kernel::Kernel;
 use crate::scene::RunPlan;
 use crate::space::Boundary;
@@ -28,7 +30,7 @@ pub struct PartitionStage<K, const VEL: bool, const ZETA: bool> {
 
 /// The stage of a scene with densities.
 pub fn of<K: Kernel, B: Boundary>(plan: &RunPlan) -> Option<super::BoxedStage<K, B>> {
-    if !plan.needs_density() {
+    if !plan.needs_density() || plan.fused_moments() {
         return None;
     }
     let visc = plan.hydro.as_ref().map(|h| h.viscosity.clone());
@@ -62,7 +64,7 @@ impl<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool> Stage<K, B>
         let active = st.active();
         let groups = st.active_groups(&active);
         let bar = cx.stage_bar("partition of unity", own.len());
-        let (moments, pairs) = partition_of_unity::<K, B, VEL, ZETA>(
+        let (_, curl_v, pairs) = partition_of_unity::<K, B, VEL, ZETA>(
             &cx.bnd,
             &mut st.parts,
             &groups,
@@ -77,8 +79,8 @@ impl<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool> Stage<K, B>
             let curl = &mut st.scratch.curl;
             *curl = vec![0.0; own.len()];
             let members = groups.iter().flat_map(|g| g.range());
-            for (i, m) in members.zip(&moments) {
-                curl[i - own.start] = m.curl_sum;
+            for (i, c) in members.zip(curl_v) {
+                curl[i - own.start] = c;
             }
         }
         shepard_m0(st);
@@ -87,27 +89,5 @@ impl<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool> Stage<K, B>
         }
         st.scratch.computed.pou = pou_stats(cx.comm, &st.parts, own);
         Ok(())
-    }
-}
-
-/// The Balsara factor of this rank's active particles from ∇·v and |∇×v|
-/// of the pass, then the ghosts' copies (and of ζ, with adaptive
-/// softening).
-fn viscosity_switch<B>(cx: &Ctx<'_, B>, st: &mut State, visc: &ViscosityParams, zeta: bool) {
-    let own = st.halo.local.clone();
-    let tick = st.clock.tick;
-    let p = &mut st.parts;
-    for (k, i) in own.enumerate() {
-        if p.tick_end[i] != tick {
-            continue;
-        }
-        p.balsara[i] = match visc.balsara {
-            true => balsara(p.div_v[i], st.scratch.curl[k], p.sound_speed[i], p.h[i]),
-            false => 1.0,
-        };
-    }
-    match zeta {
-        true => st.halo.refresh(cx.comm, &mut [&mut p.balsara, &mut p.zeta]),
-        false => st.halo.refresh(cx.comm, &mut [&mut p.balsara]),
     }
 }

@@ -8,7 +8,6 @@ use super::Stage;
 use crate::diagnostics::StageId;
 use crate::driver::{Ctx, State};
 use crate::kernel::Kernel;
-use crate::math::Vec3;
 use crate::neighbours::{NeighbourTree, ScatterTree};
 use crate::scene::RunPlan;
 use crate::space::Boundary;
@@ -47,7 +46,7 @@ impl<K: Kernel, B: Boundary> Stage<K, B> for ScatterHaloStage {
             .collect();
         st.parts = st.halo.widen_scatter(cx.comm, &cx.bnd, store, &active);
         let p = &mut st.parts;
-        let [mut vx, mut vy, mut vz] = split_vec3(&p.vel);
+        // Velocities travel with the ghosts (the owners' drift is done).
         st.halo.refresh(
             cx.comm,
             &mut [
@@ -58,14 +57,8 @@ impl<K: Kernel, B: Boundary> Stage<K, B> for ScatterHaloStage {
                 &mut p.sound_speed,
                 &mut p.u,
                 &mut p.alpha,
-                &mut vx,
-                &mut vy,
-                &mut vz,
             ],
         );
-        for (i, v) in p.vel.iter_mut().enumerate() {
-            *v = [vx[i], vy[i], vz[i]];
-        }
         st.timers.start(StageId::Tree);
         let all = store_groups(cx, st);
         st.scratch.tree = Some(NeighbourTree::build(&all, &st.sim_box));
@@ -73,9 +66,4 @@ impl<K: Kernel, B: Boundary> Stage<K, B> for ScatterHaloStage {
         st.timers.stop();
         Ok(())
     }
-}
-
-/// The components of a vector field, as three arrays.
-fn split_vec3(v: &[Vec3]) -> [Vec<f64>; 3] {
-    [0, 1, 2].map(|d| v.iter().map(|x| x[d]).collect())
 }

@@ -16,8 +16,9 @@
 //! rerun only the kernel over the near list until H outgrows it. The group
 //! re-queries only when a member's sphere leaves the candidates' sphere.
 
-use super::sums::{density_sums, select_within, tighten, PairScratch};
-use crate::kernel::Kernel;
+use super::sums::{density_sums, displacements_within, select_within, tighten, PairScratch};
+use crate::hydro::velocity_gradients::{velocity_sums, VelocitySums};
+use crate::kernel::{Kernel, Softening};
 use crate::neighbours::{Candidates, NeighbourTree};
 use crate::particles::Particles;
 use crate::progress::Progress;
@@ -175,6 +176,8 @@ struct GroupResult {
     report: DensityReport,
     /// Per member: solved, skipped, or short of neighbours.
     state: Vec<MemberState>,
+    /// The velocity sums at the final H (when asked for).
+    velocity: Vec<VelocitySums>,
 }
 
 /// What became of one member.
@@ -209,6 +212,9 @@ pub struct SolveOutcome {
     /// their reach, with the radius they needed; their results are not
     /// stored.
     pub short: Vec<(usize, f64)>,
+    /// The solved members (indices into the store) with their velocity
+    /// sums at the final H, when the solve was asked for them.
+    pub velocity: Vec<(usize, VelocitySums)>,
 }
 
 /// Solves H, ρ, Ω and the neighbour count of every particle, in parallel
@@ -230,7 +236,9 @@ pub fn solve_density<K: Kernel, B: Boundary>(
         reach: &reach,
         pending: &pending,
     };
-    let out = solve_density_within::<K, B>(bnd, parts, groups, within, tree, params, progress)?;
+    let out = solve_density_within::<K, B, false, false>(
+        bnd, parts, groups, within, tree, params, progress,
+    )?;
     debug_assert!(out.short.is_empty());
     Ok(out.report)
 }
@@ -241,7 +249,12 @@ pub fn solve_density<K: Kernel, B: Boundary>(
 /// reach is reported short and left unsolved, for a wider halo. A member's
 /// result depends only on the particles within its near lists and their
 /// order, so a member solved here gives the same bits as on one rank.
-pub fn solve_density_within<K: Kernel, B: Boundary>(
+///
+/// With `VEL` each solved member's velocity sums at its final H are
+/// returned too (the near list within H, which they share with the
+/// partition-of-unity pass: [`crate::hydro::velocity_gradients`]), ζ's
+/// with `ZETA`; that needs the velocities of the whole store.
+pub fn solve_density_within<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool>(
     bnd: &B,
     parts: &mut Particles,
     groups: &[Group],
@@ -253,6 +266,7 @@ pub fn solve_density_within<K: Kernel, B: Boundary>(
     assert_eq!(within.reach.len(), parts.len());
     assert_eq!(within.pending.len(), parts.len());
     let p: &Particles = parts;
+    let soft = Softening::<K>::new();
     let results: Vec<GroupResult> = groups
         .par_iter()
         .map_init(
@@ -261,7 +275,11 @@ pub fn solve_density_within<K: Kernel, B: Boundary>(
                 // Compiled for AVX2 when the CPU has it (no FMA: same bits).
                 let res = crate::simd::best(
                     #[inline(always)]
-                    || solve_group::<K, B>(bnd, p, g, within, tree, params, cand, near),
+                    || {
+                        solve_group::<K, B, VEL, ZETA>(
+                            bnd, p, g, within, tree, params, cand, near, soft,
+                        )
+                    },
                 );
                 progress.advance(g.range().len() as u64);
                 res
@@ -281,6 +299,9 @@ pub fn solve_density_within<K: Kernel, B: Boundary>(
                     parts.omega[i] = r.omega[k];
                     parts.neighbours[i] = r.count[k];
                     parts.work[i] = r.work[k];
+                    if VEL {
+                        out.velocity.push((i, r.velocity[k]));
+                    }
                 }
             }
         }
@@ -290,7 +311,7 @@ pub fn solve_density_within<K: Kernel, B: Boundary>(
 
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn solve_group<K: Kernel, B: Boundary>(
+fn solve_group<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool>(
     bnd: &B,
     p: &Particles,
     g: &Group,
@@ -299,8 +320,10 @@ fn solve_group<K: Kernel, B: Boundary>(
     params: &DensityParams,
     cand: &mut Candidates,
     near: &mut PairScratch,
+    soft: Softening<K>,
 ) -> Result<GroupResult, DensityError> {
     let n = g.end - g.start;
+    near.keep_slots = VEL;
     let mut out = GroupResult {
         h: vec![0.0; n],
         rho: vec![0.0; n],
@@ -309,6 +332,7 @@ fn solve_group<K: Kernel, B: Boundary>(
         work: vec![0; n],
         report: DensityReport::default(),
         state: vec![MemberState::Skipped; n],
+        velocity: vec![VelocitySums::default(); if VEL { n } else { 0 }],
     };
     let start_h = |i: usize| {
         // No start given: from above, where a bracket is found at once.
@@ -327,6 +351,9 @@ fn solve_group<K: Kernel, B: Boundary>(
         &p.pos,
         &p.mass,
     );
+    if VEL {
+        cand.fill_velocities(&p.vel, &p.mass);
+    }
     out.report.queries += 1;
     let norm = 4.0 * PI / 3.0 * K::SIGMA;
     'members: for k in 0..n {
@@ -365,6 +392,9 @@ fn solve_group<K: Kernel, B: Boundary>(
                 if offset + near_radius > cand.radius {
                     let r = (offset.max(g.extent) + near_radius) * QUERY_MARGIN;
                     cand.gather(tree, g.centre, r, &p.pos, &p.mass);
+                    if VEL {
+                        cand.fill_velocities(&p.vel, &p.mass);
+                    }
                     out.report.queries += 1;
                 }
                 if bnd.contains_ball(xa, near_radius) {
@@ -388,6 +418,16 @@ fn solve_group<K: Kernel, B: Boundary>(
                 out.omega[k] = -s.s2 / (3.0 * s.s0);
                 out.count[k] = s.count;
                 out.state[k] = MemberState::Solved;
+                if VEL {
+                    // The list within the final H, in candidate order, cut
+                    // from the near list (spent: the next member cuts its
+                    // own).
+                    match bnd.contains_ball(xa, m.h) {
+                        true => displacements_within(&Open, xa, m.h, cand, near),
+                        false => displacements_within(bnd, xa, m.h, cand, near),
+                    };
+                    out.velocity[k] = velocity_sums::<K, ZETA>(p.vel[i], m.h, cand, near, soft);
+                }
                 break;
             }
             if residual < 0.0 {

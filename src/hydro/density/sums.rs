@@ -41,6 +41,10 @@ pub struct PairScratch {
     /// for).
     pub dx: [Vec<f64>; 3],
     index: Vec<u32>,
+    /// Keep each entry's candidate slot in lists selected without
+    /// displacements too, so that [`displacements_within`] can finish a
+    /// list cut from them.
+    pub keep_slots: bool,
     /// Length of the near list.
     pub len: usize,
     /// Candidates examined by the last [`select_within`].
@@ -85,7 +89,8 @@ pub fn select_within<B: Boundary>(
     out.all.resize(n, 0.0);
     out.r2.resize(n + LANES, 0.0);
     out.w.resize(n + LANES, 0.0);
-    out.index.resize(if with_dx { n + LANES } else { 0 }, 0);
+    let slots = with_dx || out.keep_slots;
+    out.index.resize(if slots { n + LANES } else { 0 }, 0);
     let r2max = radius * radius;
     let (k, scanned) = if radius < 0.3 * c.radius {
         scan_near_runs(bnd, xa, r2max, c, out, with_dx)
@@ -167,6 +172,16 @@ fn scan_run<B: Boundary>(
             index[k] = j as u32;
             k += (r2 < r2max) as usize;
         }
+    } else if out.keep_slots {
+        let (r2s, ws, cw) = (&mut out.r2[..], &mut out.w[..], &c.w[run.clone()]);
+        let index = &mut out.index[..];
+        for (j, jj) in run.enumerate() {
+            let r2 = all[j];
+            r2s[k] = r2;
+            ws[k] = cw[j];
+            index[k] = jj as u32;
+            k += (r2 < r2max) as usize;
+        }
     } else {
         let (r2s, ws, cw) = (&mut out.r2[..], &mut out.w[..], &c.w[run]);
         for j in 0..all.len() {
@@ -186,13 +201,52 @@ fn scan_run<B: Boundary>(
 pub fn tighten(near: &mut PairScratch, radius: f64) {
     let r2max = radius * radius;
     let mut k = 0;
-    for j in 0..near.len {
-        let r2 = near.r2[j];
-        near.r2[k] = r2;
-        near.w[k] = near.w[j];
-        k += (r2 < r2max) as usize;
+    if near.keep_slots {
+        for j in 0..near.len {
+            let r2 = near.r2[j];
+            near.r2[k] = r2;
+            near.w[k] = near.w[j];
+            near.index[k] = near.index[j];
+            k += (r2 < r2max) as usize;
+        }
+    } else {
+        for j in 0..near.len {
+            let r2 = near.r2[j];
+            near.r2[k] = r2;
+            near.w[k] = near.w[j];
+            k += (r2 < r2max) as usize;
+        }
     }
     near.len = k;
+}
+
+/// Cuts a near list kept with slots (`keep_slots`) to `radius` (inside
+/// its own) and fills its displacements x_b − x_a from the candidates
+/// `c`: the list [`select_within`] with displacements would give at
+/// `radius` (the same entries in the same order, the same bits).
+#[inline(always)]
+pub fn displacements_within<B: Boundary>(
+    bnd: &B,
+    xa: Vec3,
+    radius: f64,
+    c: &Candidates,
+    near: &mut PairScratch,
+) {
+    assert!(near.keep_slots, "a list without slots");
+    tighten(near, radius);
+    let k = near.len;
+    for d in near.dx.iter_mut() {
+        d.resize(k, 0.0);
+    }
+    let n = c.len();
+    let (xs, ys, zs) = (&c.x[..n], &c.y[..n], &c.z[..n]);
+    let [dxs, dys, dzs] = &mut near.dx;
+    for (m, &j) in near.index[..k].iter().enumerate() {
+        let j = j as usize;
+        dxs[m] = bnd.separation(xs[j] - xa[0], 0);
+        dys[m] = bnd.separation(ys[j] - xa[1], 1);
+        dzs[m] = bnd.separation(zs[j] - xa[2], 2);
+    }
 }
 
 /// Phase 2: the ρ-sums at support `h` over a near list whose weights are
@@ -275,6 +329,32 @@ mod tests {
             density_sums::<WendlandC4>(&wide, 0.16),
             density_sums::<WendlandC4>(&fresh, 0.16)
         );
+    }
+
+    #[test]
+    fn a_list_cut_with_its_slots_is_the_fresh_selection_with_displacements() {
+        let (pos, w, tree, b) = setup();
+        let bnd = Periodic { size: b.size };
+        let mut c = Candidates::default();
+        // Near the box's corner: the displacements wrap.
+        for xa in [pos[1234], [0.01, 0.99, 0.02]] {
+            c.gather(&tree, xa, 0.3, &pos, &w);
+            let mut wide = PairScratch {
+                keep_slots: true,
+                ..Default::default()
+            };
+            select_within(&bnd, xa, 0.25, &c, &mut wide, false);
+            displacements_within(&bnd, xa, 0.17, &c, &mut wide);
+            let mut fresh = PairScratch::default();
+            select_within(&bnd, xa, 0.17, &c, &mut fresh, true);
+            assert!(fresh.len > 30, "{}", fresh.len);
+            assert_eq!(wide.len, fresh.len);
+            assert_eq!(wide.r2[..wide.len], fresh.r2[..fresh.len]);
+            assert_eq!(wide.slots(), fresh.slots());
+            for d in 0..3 {
+                assert_eq!(wide.dx[d][..wide.len], fresh.dx[d][..fresh.len]);
+            }
+        }
     }
 
     #[test]

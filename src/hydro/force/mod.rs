@@ -27,12 +27,14 @@
 //! rounding and energy to the time integration. The loop visits every b
 //! with r_ab < max(H_a, H_b) ([`ScatterTree`]), in index order.
 
+mod moments;
 mod params;
 mod plain;
 
 pub use params::{AlphaSwitch, ViscosityParams};
 
 use crate::hydro::correction::{Correction, Pair, FLAG};
+use crate::hydro::partition_of_unity::Moments;
 use crate::kernel::Kernel;
 use crate::math::Vec3;
 use crate::neighbours::ScatterTree;
@@ -59,6 +61,8 @@ pub struct ForceOut {
     pub v_sig: f64,
     /// Pairs with r < max(H_a, H_b), self excluded.
     pub pairs: u32,
+    /// M0, G and M1 (with `MOM`; the nearest separation not yet scaled).
+    pub moments: Moments,
 }
 
 /// The fields of the neighbours b that the force loops read, as structure
@@ -155,9 +159,11 @@ impl Gathered {
 /// not end now) get zero and cost nothing. `corr` holds the correction's
 /// operators (`FLAG + C::WIDTH` floats per store index; empty when
 /// `C::WIDTH` is 0): a's own for every scheme, b's too for a conservative
-/// matrix scheme (IAD₀).
+/// matrix scheme (IAD₀). With `MOM` (no correction: `C::WIDTH` is 0) each
+/// particle's partition-of-unity moments come with its forces
+/// ([`moments`]); that needs ρ of the whole store.
 #[allow(clippy::too_many_arguments)]
-pub fn hydro_forces<K: Kernel, B: Boundary, C: Correction>(
+pub fn hydro_forces<K: Kernel, B: Boundary, C: Correction, const MOM: bool>(
     bnd: &B,
     parts: &Particles,
     groups: &[Group],
@@ -185,6 +191,7 @@ pub fn hydro_forces<K: Kernel, B: Boundary, C: Correction>(
     };
     let stride = FLAG + C::WIDTH;
     assert!(C::WIDTH == 0 || corr.len() == parts.len() * stride);
+    assert!(!MOM || C::WIDTH == 0, "the moments ride on the plain loop");
     // A matrix correction keeps f G ζ / 2 apart, for the plain gradient.
     let zf: Vec<f64> = match C::WIDTH > 0 && zeta_factor != 0.0 {
         true => (0..parts.len())
@@ -221,11 +228,11 @@ pub fn hydro_forces<K: Kernel, B: Boundary, C: Correction>(
                         for a in g.range() {
                             out.push(match active[a] {
                                 true if C::WIDTH == 0 && visc.conductivity > 0.0 => {
-                                    plain::particle_force::<K, B, true>(
+                                    plain::particle_force::<K, B, true, MOM>(
                                         bnd, parts, &pt, pf, a, gath, visc, buf,
                                     )
                                 }
-                                true if C::WIDTH == 0 => plain::particle_force::<K, B, false>(
+                                true if C::WIDTH == 0 => plain::particle_force::<K, B, false, MOM>(
                                     bnd, parts, &pt, pf, a, gath, visc, buf,
                                 ),
                                 true => corrected_force::<K, B, C>(
@@ -443,5 +450,6 @@ fn corrected_force<K: Kernel, B: Boundary, C: Correction>(
         du_visc: sum(dq),
         v_sig: vsig.iter().copied().fold(0.0, f64::max),
         pairs,
+        moments: Moments::default(),
     }
 }

@@ -18,7 +18,9 @@
 //! same order, so the sums are the same bits: the pairs of a particle do
 //! not depend on the candidate superset, the group, the rank or the thread.
 
+use super::moments::MomentList;
 use super::{Fields, ForceOut, Gathered, ViscosityParams, LANES};
+use crate::hydro::partition_of_unity::Moments;
 use crate::kernel::Kernel;
 use crate::particles::Particles;
 use crate::space::Boundary;
@@ -42,6 +44,8 @@ pub(super) struct PairBuf {
     du: Vec<f64>,
     dq: Vec<f64>,
     vsig: Vec<f64>,
+    /// The partition-of-unity list (with moments).
+    moments: MomentList,
 }
 
 /// Resizes every buffer of `bufs` to `n`.
@@ -157,10 +161,11 @@ struct Own {
 }
 
 /// The uncorrected force loop of particle a (the equations of the module
-/// doc of [`super`]) over the candidates `g`, conduction with `COND`.
+/// doc of [`super`]) over the candidates `g`, conduction with `COND`, a's
+/// partition-of-unity moments with `MOM`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub(super) fn particle_force<K: Kernel, B: Boundary, const COND: bool>(
+pub(super) fn particle_force<K: Kernel, B: Boundary, const COND: bool, const MOM: bool>(
     bnd: &B,
     p: &Particles,
     pt: &[f64],
@@ -188,6 +193,10 @@ pub(super) fn particle_force<K: Kernel, B: Boundary, const COND: bool>(
         p: p.pressure[a],
     };
     buf.select(bnd, xa, ha * ha, a, g);
+    let moments = match MOM {
+        true => buf.moments.moments::<K, B>(bnd, xa, ha, &buf.all, g),
+        false => Moments::default(),
+    };
     buf.pack::<B, COND>(bnd, xa, g);
     pair_terms::<K, COND>(&own, visc, buf);
     let k = buf.slot.len();
@@ -219,6 +228,7 @@ pub(super) fn particle_force<K: Kernel, B: Boundary, const COND: bool>(
         du_visc: sum(dq),
         v_sig: vsig.iter().copied().fold(0.0, f64::max),
         pairs: k as u32,
+        moments,
     }
 }
 
