@@ -99,8 +99,10 @@ fn tree_matches_brute_force_open() {
     compare(&Open, sim_box, &pos);
 }
 
+/// A radius past half the box: the particles within it by minimum image,
+/// each once; past the half-diagonal, every particle.
 #[test]
-fn radius_past_half_box_returns_everything_once() {
+fn radius_past_half_box_counts_minimum_images_once() {
     let mut rnd = xorshift(3);
     let pos: Vec<Vec3> = (0..500).map(|_| [rnd(), rnd(), rnd()]).collect();
     let sim_box = SimBox {
@@ -109,8 +111,14 @@ fn radius_past_half_box_returns_everything_once() {
         periodic: true,
     };
     let (pos, tree) = sorted_tree(&pos, &sim_box, 16);
+    let bnd = Periodic { size: [1.0; 3] };
+    for (c, r) in [([0.5; 3], 0.6), ([0.1, 0.9, 0.3], 0.75), ([0.5; 3], 0.87)] {
+        let mut got = Vec::new();
+        tree.within(c, r, &pos, &mut got);
+        assert_eq!(got, brute(&bnd, &pos, c, r), "at {c:?} r {r}");
+    }
     let mut got = Vec::new();
-    tree.within([0.5; 3], 0.6, &pos, &mut got);
+    tree.within([0.5; 3], 0.87, &pos, &mut got);
     assert_eq!(got, (0..500).collect::<Vec<u32>>());
 }
 
@@ -132,6 +140,38 @@ fn tree_matches_brute_force_clustered() {
             let mut got = Vec::new();
             tree.within(c, r, &pos, &mut got);
             assert_eq!(got, brute(&Open, &pos, c, r), "at {c:?} r {r}");
+        }
+    }
+}
+
+/// A thin periodic slab (the quasi-2D tests' box): the radius plus a
+/// group's extent passes half the thin edge, so the k-d tree's periodic
+/// query meets groups at minimum-image distances past half that edge.
+/// Candidates and their runs must be those of a scan over every group.
+#[test]
+fn thin_slab_matches_brute_force_and_full_scan() {
+    let mut rnd = xorshift(13);
+    let size = [1.0, 1.0, 0.0625];
+    let pos: Vec<Vec3> = (0..6000)
+        .map(|_| [rnd() * size[0], rnd() * size[1], rnd() * size[2]])
+        .collect();
+    let sim_box = SimBox {
+        lo: [0.0; 3],
+        size,
+        periodic: true,
+    };
+    let bnd = Periodic { size };
+    for group_size in [7, 24, 64] {
+        let (pos, tree) = sorted_tree(&pos, &sim_box, group_size);
+        for c in queries(size) {
+            for &r in &[0.01, 0.02, 0.03, 0.031] {
+                let (mut got, mut segs) = (Vec::new(), Vec::new());
+                tree.within_segments(c, r, &pos, &mut got, &mut segs);
+                assert_eq!(got, brute(&bnd, &pos, c, r), "at {c:?} r {r}");
+                let (mut all, mut all_segs) = (Vec::new(), Vec::new());
+                tree.scan_every_group(c, r, &pos, &mut all, &mut all_segs);
+                assert_eq!((got, segs), (all, all_segs), "at {c:?} r {r}");
+            }
         }
     }
 }

@@ -24,7 +24,6 @@ use kiddo::{ImmutableKdTree, SquaredEuclidean};
 pub struct NeighbourTree {
     classes: Vec<Class>,
     groups: Vec<Group>,
-    max_extent: f64,
     n_particles: usize,
     box_size: Option<Vec3>,
 }
@@ -79,7 +78,6 @@ impl NeighbourTree {
         NeighbourTree {
             classes,
             groups: groups.to_vec(),
-            max_extent,
             n_particles: groups.last().map_or(0, |g| g.end),
             box_size: sim_box.periodic.then_some(sim_box.size),
         }
@@ -96,9 +94,13 @@ impl NeighbourTree {
     }
 
     /// Appends to `out`, in ascending index order, every particle within
-    /// `radius` of `centre` (periodic images included), each once. In a
-    /// periodic box, a radius of half the smallest edge or more would meet
-    /// one particle through two images: then every particle is returned.
+    /// `radius` of `centre`, each once. In a periodic box the distance is
+    /// the minimum image's, for any radius: past half an edge, a particle is
+    /// not met again through a second image (the loops measure pairs by
+    /// minimum image too, with H below half the smallest edge). Before,
+    /// such a radius returned every particle: in a slab whose thin edge is
+    /// about 2H every group query asked for more than half of it, and the
+    /// density and gradient passes scanned all N particles per group.
     pub fn within(&self, centre: Vec3, radius: f64, pos: &[Vec3], out: &mut Vec<u32>) {
         self.within_segments(centre, radius, pos, out, &mut Vec::new());
     }
@@ -115,19 +117,25 @@ impl NeighbourTree {
         segments: &mut Vec<Segment>,
     ) {
         match self.box_size {
-            Some(size) => {
-                if radius >= 0.5 * size[0].min(size[1]).min(size[2]) {
-                    for g in &self.groups {
-                        let start = out.len() as u32;
-                        out.extend(g.start as u32..g.end as u32);
-                        segments.push(Segment::of(g, start, out.len() as u32));
-                    }
-                    return;
-                }
-                self.collect(&Periodic { size }, centre, radius, pos, out, segments)
-            }
+            Some(size) => self.collect(&Periodic { size }, centre, radius, pos, out, segments),
             None => self.collect(&Open, centre, radius, pos, out, segments),
         }
+    }
+
+    /// The exact filter over every group (what a periodic query did before
+    /// it trusted the k-d tree's minimum images): the tests' reference.
+    #[cfg(test)]
+    pub(super) fn scan_every_group(
+        &self,
+        centre: Vec3,
+        radius: f64,
+        pos: &[Vec3],
+        out: &mut Vec<u32>,
+        segments: &mut Vec<Segment>,
+    ) {
+        let size = self.box_size.expect("a periodic tree");
+        let all = 0..self.groups.len();
+        self.filter(&Periodic { size }, centre, radius, all, pos, out, segments)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -140,14 +148,12 @@ impl NeighbourTree {
         out: &mut Vec<u32>,
         segments: &mut Vec<Segment>,
     ) {
-        // A reach past half the box meets groups through two images: scan
-        // every group instead (the filter below is exact).
-        if let Some(size) = self.box_size {
-            if radius + self.max_extent >= 0.5 * size[0].min(size[1]).min(size[2]) {
-                let all = 0..self.groups.len();
-                return self.filter(bnd, centre, radius, all, pos, out, segments);
-            }
-        }
+        // kiddo's periodic query measures each centre by its minimum image
+        // (one traversal, each item at most once), a metric on the torus:
+        // a member within `radius` of `centre` puts its group's centre within
+        // `radius` + extent by the triangle inequality, even where that reach
+        // passes half an edge. The filter below is exact, so the candidates
+        // are those of a scan over every group.
         let mut hits: Vec<u32> = Vec::new();
         for class in &self.classes {
             let reach = radius + class.max_extent;
