@@ -76,11 +76,10 @@ fn compare_tree<B: Boundary>(bnd: &B, sim_box: &SimBox, pos: &[Vec3], tree: &Nei
     }
 }
 
-#[test]
-fn tree_matches_brute_force_periodic() {
-    let mut rnd = xorshift(7);
-    let size = [1.0, 0.5, 0.5];
-    let pos: Vec<Vec3> = (0..4000)
+/// `n` random points in a periodic box of edges `size`, and the box.
+fn periodic_points(seed: u64, n: usize, size: Vec3) -> (Vec<Vec3>, SimBox) {
+    let mut rnd = xorshift(seed);
+    let pos = (0..n)
         .map(|_| [rnd() * size[0], rnd() * size[1], rnd() * size[2]])
         .collect();
     let sim_box = SimBox {
@@ -88,6 +87,13 @@ fn tree_matches_brute_force_periodic() {
         size,
         periodic: true,
     };
+    (pos, sim_box)
+}
+
+#[test]
+fn tree_matches_brute_force_periodic() {
+    let size = [1.0, 0.5, 0.5];
+    let (pos, sim_box) = periodic_points(7, 4000, size);
     compare(&Periodic { size }, sim_box, &pos);
 }
 
@@ -150,27 +156,19 @@ fn tree_matches_brute_force_clustered() {
 /// Candidates and their runs must be those of a scan over every group.
 #[test]
 fn thin_slab_matches_brute_force_and_full_scan() {
-    let mut rnd = xorshift(13);
     let size = [1.0, 1.0, 0.0625];
-    let pos: Vec<Vec3> = (0..6000)
-        .map(|_| [rnd() * size[0], rnd() * size[1], rnd() * size[2]])
-        .collect();
-    let sim_box = SimBox {
-        lo: [0.0; 3],
-        size,
-        periodic: true,
-    };
+    let (pos, sim_box) = periodic_points(13, 6000, size);
     let bnd = Periodic { size };
     for group_size in [7, 24, 64] {
         let (pos, tree) = sorted_tree(&pos, &sim_box, group_size);
         for c in queries(size) {
-            for &r in &[0.01, 0.02, 0.03, 0.031] {
+            // Up to past half the thin edge (a group query's H + extent).
+            for &r in &[0.01, 0.02, 0.031, 0.04, 0.06] {
                 let (mut got, mut segs) = (Vec::new(), Vec::new());
                 tree.within_segments(c, r, &pos, &mut got, &mut segs);
                 assert_eq!(got, brute(&bnd, &pos, c, r), "at {c:?} r {r}");
-                let (mut all, mut all_segs) = (Vec::new(), Vec::new());
-                tree.scan_every_group(c, r, &pos, &mut all, &mut all_segs);
-                assert_eq!((got, segs), (all, all_segs), "at {c:?} r {r}");
+                let all = tree.scan_every_group(c, r, &pos);
+                assert_eq!((got, segs), all, "at {c:?} r {r}");
             }
         }
     }

@@ -127,15 +127,17 @@ impl NeighbourTree {
     #[cfg(test)]
     pub(super) fn scan_every_group(
         &self,
-        centre: Vec3,
-        radius: f64,
+        c: Vec3,
+        r: f64,
         pos: &[Vec3],
-        out: &mut Vec<u32>,
-        segments: &mut Vec<Segment>,
-    ) {
-        let size = self.box_size.expect("a periodic tree");
+    ) -> (Vec<u32>, Vec<Segment>) {
+        let bnd = Periodic {
+            size: self.box_size.expect("a periodic tree"),
+        };
+        let (mut out, mut segments) = (Vec::new(), Vec::new());
         let all = 0..self.groups.len();
-        self.filter(&Periodic { size }, centre, radius, all, pos, out, segments)
+        self.filter(&bnd, c, r, all, pos, &mut out, &mut segments);
+        (out, segments)
     }
 
     #[allow(clippy::too_many_arguments)]
