@@ -76,11 +76,10 @@ fn compare_tree<B: Boundary>(bnd: &B, sim_box: &SimBox, pos: &[Vec3], tree: &Nei
     }
 }
 
-#[test]
-fn tree_matches_brute_force_periodic() {
-    let mut rnd = xorshift(7);
-    let size = [1.0, 0.5, 0.5];
-    let pos: Vec<Vec3> = (0..4000)
+/// `n` random points in a periodic box of edges `size`, and the box.
+fn periodic_points(seed: u64, n: usize, size: Vec3) -> (Vec<Vec3>, SimBox) {
+    let mut rnd = xorshift(seed);
+    let pos = (0..n)
         .map(|_| [rnd() * size[0], rnd() * size[1], rnd() * size[2]])
         .collect();
     let sim_box = SimBox {
@@ -88,6 +87,13 @@ fn tree_matches_brute_force_periodic() {
         size,
         periodic: true,
     };
+    (pos, sim_box)
+}
+
+#[test]
+fn tree_matches_brute_force_periodic() {
+    let size = [1.0, 0.5, 0.5];
+    let (pos, sim_box) = periodic_points(7, 4000, size);
     compare(&Periodic { size }, sim_box, &pos);
 }
 
@@ -99,8 +105,10 @@ fn tree_matches_brute_force_open() {
     compare(&Open, sim_box, &pos);
 }
 
+/// A radius past half the box: the particles within it by minimum image,
+/// each once; past the half-diagonal, every particle.
 #[test]
-fn radius_past_half_box_returns_everything_once() {
+fn radius_past_half_box_counts_minimum_images_once() {
     let mut rnd = xorshift(3);
     let pos: Vec<Vec3> = (0..500).map(|_| [rnd(), rnd(), rnd()]).collect();
     let sim_box = SimBox {
@@ -109,8 +117,14 @@ fn radius_past_half_box_returns_everything_once() {
         periodic: true,
     };
     let (pos, tree) = sorted_tree(&pos, &sim_box, 16);
+    let bnd = Periodic { size: [1.0; 3] };
+    for (c, r) in [([0.5; 3], 0.6), ([0.1, 0.9, 0.3], 0.75), ([0.5; 3], 0.87)] {
+        let mut got = Vec::new();
+        tree.within(c, r, &pos, &mut got);
+        assert_eq!(got, brute(&bnd, &pos, c, r), "at {c:?} r {r}");
+    }
     let mut got = Vec::new();
-    tree.within([0.5; 3], 0.6, &pos, &mut got);
+    tree.within([0.5; 3], 0.87, &pos, &mut got);
     assert_eq!(got, (0..500).collect::<Vec<u32>>());
 }
 
@@ -132,6 +146,30 @@ fn tree_matches_brute_force_clustered() {
             let mut got = Vec::new();
             tree.within(c, r, &pos, &mut got);
             assert_eq!(got, brute(&Open, &pos, c, r), "at {c:?} r {r}");
+        }
+    }
+}
+
+/// A thin periodic slab (the quasi-2D tests' box): the radius plus a
+/// group's extent passes half the thin edge, so the k-d tree's periodic
+/// query meets groups at minimum-image distances past half that edge.
+/// Candidates and their runs must be those of a scan over every group.
+#[test]
+fn thin_slab_matches_brute_force_and_full_scan() {
+    let size = [1.0, 1.0, 0.0625];
+    let (pos, sim_box) = periodic_points(13, 6000, size);
+    let bnd = Periodic { size };
+    for group_size in [7, 24, 64] {
+        let (pos, tree) = sorted_tree(&pos, &sim_box, group_size);
+        for c in queries(size) {
+            // Up to past half the thin edge (a group query's H + extent).
+            for &r in &[0.01, 0.02, 0.031, 0.04, 0.06] {
+                let (mut got, mut segs) = (Vec::new(), Vec::new());
+                tree.within_segments(c, r, &pos, &mut got, &mut segs);
+                assert_eq!(got, brute(&bnd, &pos, c, r), "at {c:?} r {r}");
+                let all = tree.scan_every_group(c, r, &pos);
+                assert_eq!((got, segs), all, "at {c:?} r {r}");
+            }
         }
     }
 }
