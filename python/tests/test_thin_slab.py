@@ -27,15 +27,17 @@ def test_thin_slab_quick(binary, tmp_path_factory):
     assert len(rows) == 4 and len(rat) == 2, report
     for r in rows:
         assert r["n_particles"] == ts.QUICK[0], report
-        for s in ts.STAGES:
+        for s in ts.present(rows):
             assert math.isfinite(r[f"{s}_ns_per_pair"]) and r[f"{s}_ns_per_pair"] > 0, report
         assert r["kernel_evaluations"] >= r["pairs"], report
     slab, cube = rows[0], rows[1]
     # The same pairs per particle: measured 55.4 (slab) and 56.0 (cube)
     # neighbours within H at n = 64 (the mass-weighted count is n).
     assert abs(slab["neighbours_mean"] / cube["neighbours_mean"] - 1) < 0.05, report
+    # The uniform box has no correction: its moments ride on the loops.
+    assert ts.present(rows) == ["density", "force"], report
     for q in rat:
-        for k in ("density", "pou", "force", "iterations"):
+        for k in ("density", "force", "iterations"):
             assert math.isfinite(q[k]) and q[k] > 0, report
         # The h solve does not bisect against its cap in the slab:
         # measured 1.00 times the cube's iterations per particle.

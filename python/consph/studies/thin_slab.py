@@ -7,7 +7,8 @@ Runs problems/uniform_box.toml (gas at rest, Halton positions, a few global
 steps of its ``max_dt``) twice at the same N and n: in a slab
 ``1 x 1 x thin`` and in the unit cube, on 1 rank and on 2 ranks, one thread
 per rank. From each run's ``diagnostics.csv`` (the steps after the first)
-it takes the stage times ``wall_density``, ``wall_pou`` and ``wall_force``
+it takes the stage times ``wall_density``, ``wall_pou`` (with a
+correction; without one its sums ride on the other two) and ``wall_force``
 and divides them by the neighbour pairs of the step, N x ``neighbours_mean``
 (every stage visits the same pairs: the density solve once per iteration,
 the gradient/M0 pass and the force loop once); the density stage also per
@@ -45,6 +46,8 @@ SCENE = ct.REPO / "problems" / "uniform_box.toml"
 FULL = (65_536, 90, 0.0625)
 QUICK = (16_384, 64, 0.125)
 RANKS = [1, 2]
+#: The pair loops' stages; "pou" runs only with a correction (without one
+#: its sums ride on the density and force loops).
 STAGES = ["density", "pou", "force"]
 
 _ITER = re.compile(r"h solve: ([0-9.]+) iterations per particle \(max (\d+)\)")
@@ -84,6 +87,8 @@ def measure(folder: Path, stdout: str, box: str, ranks: int) -> dict:
            "neighbours_mean": mean["neighbours_mean"], "steps": len(later),
            "pairs": pairs, "kernel_evaluations": mean["pair_interactions"]}
     for s in STAGES:
+        if f"wall_{s}" not in mean:
+            continue
         out[f"{s}_ms"] = 1e3 * mean[f"wall_{s}"]
         out[f"{s}_ns_per_pair"] = 1e9 * mean[f"wall_{s}"] / pairs
     out["density_ns_per_evaluation"] = 1e9 * mean["wall_density"] / mean["pair_interactions"]
@@ -105,9 +110,14 @@ def sweep(out: Path, quick: bool, binary=None, timeout: float = 600, log=print) 
             r = rows[-1]
             log(f"{box} P={ranks}: " + ", ".join(
                 f"{s} {r[f'{s}_ms']:.1f} ms ({r[f'{s}_ns_per_pair']:.1f} ns/pair)"
-                for s in STAGES) + f", step {r['step_ms']:.1f} ms, "
+                for s in present([r])) + f", step {r['step_ms']:.1f} ms, "
                 f"h iterations {r['iterations_per_particle']:.2f} (max {r['max_iterations']:.0f})")
     return rows
+
+
+def present(rows: list[dict]) -> list[str]:
+    """The stages of :data:`STAGES` that every row timed."""
+    return [s for s in STAGES if all(f"{s}_ms" in r for r in rows)]
 
 
 def ratios(rows: list[dict]) -> list[dict]:
@@ -118,7 +128,7 @@ def ratios(rows: list[dict]) -> list[dict]:
         slab = next(r for r in rows if r["box"] == "slab" and r["ranks"] == ranks)
         cube = next(r for r in rows if r["box"] == "cube" and r["ranks"] == ranks)
         ratio = {"ranks": ranks}
-        for s in STAGES:
+        for s in present(rows):
             ratio[s] = slab[f"{s}_ns_per_pair"] / cube[f"{s}_ns_per_pair"]
         ratio["iterations"] = slab["iterations_per_particle"] / cube["iterations_per_particle"]
         out.append(ratio)
@@ -128,17 +138,18 @@ def ratios(rows: list[dict]) -> list[dict]:
 def table(rows: list[dict], rat: list[dict]) -> str:
     """The measurements and the ratios, as Markdown."""
     cols = ["box", "ranks", "n_particles", "neighbours_mean"] + [
-        f"{s}_{u}" for s in STAGES for u in ("ms", "ns_per_pair")] + [
+        f"{s}_{u}" for s in present(rows) for u in ("ms", "ns_per_pair")] + [
         "density_ns_per_evaluation", "step_ms", "iterations_per_particle", "max_iterations"]
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for r in rows:
         lines.append("| " + " | ".join(
             f"{r[c]:.4g}" if isinstance(r[c], float) else str(r[c]) for c in cols) + " |")
-    lines += ["", "| ranks | slab/cube density | pou | force | h iterations |",
-              "|---|---|---|---|---|"]
+    stages = present(rows)
+    lines += ["", "| ranks | " + " | ".join(f"slab/cube {s}" for s in stages)
+              + " | h iterations |", "|---|" + "---|" * (len(stages) + 1)]
     for q in rat:
-        lines.append(f"| {q['ranks']} | {q['density']:.2f} | {q['pou']:.2f} | "
-                     f"{q['force']:.2f} | {q['iterations']:.2f} |")
+        lines.append(f"| {q['ranks']} | " + " | ".join(f"{q[s]:.2f}" for s in stages)
+                     + f" | {q['iterations']:.2f} |")
     return "\n".join(lines)
 
 
