@@ -39,6 +39,7 @@ use crate::particles::{Particles, GHOST_WORDS};
 use crate::space::Group;
 use crate::space::{extremes, Boundary};
 use rayon::prelude::*;
+use std::borrow::Cow;
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -233,15 +234,13 @@ impl Halo {
         }
         // The new store: per rank, the ghosts held and those received, in
         // the order of their indices there (the order `refresh` sends in);
-        // this rank's particles in their place.
-        let mut next = Particles::default();
-        let mut ghost_ranges = vec![0..0; p];
-        let mut local = 0..0;
+        // this rank's particles in their place, cut out of the old store in
+        // place and framed by the ghosts one field at a time (never two
+        // copies of the store at once).
+        let (mut front, mut back) = (Particles::default(), Particles::default());
+        let mut counts = vec![0; p];
         for (rank, words) in in_ghosts.iter().enumerate() {
-            let start = next.len();
             if rank == me {
-                next.append(&store.select(&self.local.clone().collect::<Vec<_>>()));
-                local = start..next.len();
                 continue;
             }
             let mut ghosts = store.select(&self.ghost_ranges[rank].clone().collect::<Vec<_>>());
@@ -254,12 +253,41 @@ impl Halo {
                 ghosts.permute(&order);
                 *origin = order.iter().map(|&k| origin[k]).collect();
             }
-            next.append(&ghosts);
-            ghost_ranges[rank] = start..next.len();
+            counts[rank] = ghosts.len();
+            let side = if rank < me { &mut front } else { &mut back };
+            match side.is_empty() {
+                true => *side = ghosts,
+                false => side.append(&ghosts),
+            }
         }
-        self.ghost_ranges = ghost_ranges;
-        self.local = local;
+        counts[me] = self.local.len();
+        let mut next = self.into_locals(store);
+        next.between(&front, &back);
+        let mut start = 0;
+        for (rank, &n) in counts.iter().enumerate() {
+            match rank == me {
+                true => self.local = start..start + n,
+                false => self.ghost_ranges[rank] = start..start + n,
+            }
+            start += n;
+        }
         next
+    }
+
+    /// This rank's particles to read: the combined store itself where it
+    /// holds no ghosts, else a copy (for the writers of snapshots and
+    /// checkpoints, so that a store is not held twice without need).
+    pub fn locals_view<'a>(&self, combined: &'a Particles) -> Cow<'a, Particles> {
+        match self.local == (0..combined.len()) {
+            true => Cow::Borrowed(combined),
+            false => Cow::Owned(self.locals(combined)),
+        }
+    }
+
+    /// This rank's particles, cut out of the combined store in place.
+    pub fn into_locals(&self, mut combined: Particles) -> Particles {
+        combined.keep_range(self.local.clone());
+        combined
     }
 
     /// This rank's particles, taken out of the combined store.

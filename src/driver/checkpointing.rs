@@ -191,7 +191,7 @@ impl<'a, K: Kernel, B: Boundary> Simulation<'a, K, B> {
             scene_text: loaded.text.clone(),
             scene_sets: loaded.sets.clone(),
         };
-        let parts = s.particles();
+        let parts = s.halo.locals_view(&s.parts);
         let share = RankShare {
             dt_target: &s.dt_target,
             block_work: s.block_work,

@@ -36,6 +36,7 @@ pub fn run(
         )
         .into());
     }
+    super::malloc::fix_large_block_threshold();
     let mut made = MadeFolder::default();
     comm.root_ok(|| prepare_output_folder(&opts.out_dir).map(|m| made = m))?;
     let result = run_in_folder(plan, comm, opts, resume);

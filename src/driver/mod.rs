@@ -18,7 +18,8 @@
 //! * `dispatch.rs`: the one `match` from the plan's enums to a
 //!   monomorphised simulation; `bars.rs`: progress bars;
 //!   `density_marks.rs`: the peak densities that trigger snapshots;
-//!   `output.rs`: the diagnostics row's columns.
+//!   `output.rs`: the diagnostics row's columns; `malloc.rs`: the C
+//!   allocator's threshold for blocks of their own.
 
 mod bars;
 mod blocks;
@@ -27,6 +28,7 @@ mod density_marks;
 mod dispatch;
 mod ic_checks;
 mod initial_conditions;
+mod malloc;
 mod output;
 mod relax;
 mod report;

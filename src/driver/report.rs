@@ -181,7 +181,8 @@ impl<K: Kernel, B: Boundary> Simulation<'_, K, B> {
                 correction_used: used.as_deref(),
             }),
         };
-        write_snapshot_ranks(self.cx.comm, path, &self.st.particles(), &meta)
+        let parts = self.st.halo.locals_view(&self.st.parts);
+        write_snapshot_ranks(self.cx.comm, path, &parts, &meta)
     }
 
     /// The rows of `output.force_fields` that the particles do not hold,

@@ -63,8 +63,8 @@ pub fn initial_particles(plan: &RunPlan, comm: &Comm) -> Result<InitialState> {
 }
 
 /// Rows N·rank/ranks up to N·(rank+1)/ranks of `n` rows.
-fn slab(n: usize, rank: usize, ranks: usize) -> Vec<usize> {
-    (n * rank / ranks..n * (rank + 1) / ranks).collect()
+fn slab(n: usize, rank: usize, ranks: usize) -> std::ops::Range<usize> {
+    n * rank / ranks..n * (rank + 1) / ranks
 }
 
 fn build(plan: &RunPlan, rank: usize, ranks: usize) -> Result<InitialState> {
@@ -108,7 +108,9 @@ fn build(plan: &RunPlan, rank: usize, ranks: usize) -> Result<InitialState> {
         };
         let (p, b) = generate(ic, plan.n_particles, &gas)?;
         check_fields(&p)?;
-        let mut p = p.select(&slab(p.len(), rank, ranks));
+        // The slab in place: a copy would hold the generated set twice.
+        let mut p = p;
+        p.keep_range(slab(p.len(), rank, ranks));
         // A generator's own set, wrapped where it reaches past an edge (the
         // mirrored shock tube); a file's particles are checked instead
         // (`check_inside_box`).

@@ -203,7 +203,8 @@ impl FieldInfo {
 /// `/// doc` `name: Type = default, Family, ghost = bool, record = bool;`
 /// in record order. Generates the struct (one `pub Vec` per field and the
 /// `families` it holds), `FIELDS`, `zeroed`, `with_families`, `select`,
-/// `append`, and the ghost and record packing.
+/// `append`, the in-place `reorder`, `keep_range` and `between`, and the
+/// ghost and record packing.
 macro_rules! particle_fields {
     ($(
         $(#[doc = $doc:expr])*
@@ -272,6 +273,41 @@ macro_rules! particle_fields {
                     $( $name: take(&self.$name, idx), )*
                     families: self.families,
                 }
+            }
+
+            /// Reorders every field in place, one field at a time:
+            /// particle k becomes the old particle `order[k]`. Only one
+            /// field's copy is held beside the store, not a second store.
+            pub fn reorder(&mut self, order: &[usize]) {
+                $( if !self.$name.is_empty() {
+                    self.$name = order.iter().map(|&i| self.$name[i]).collect();
+                } )*
+            }
+
+            /// Keeps the particles in `range` only, in place (no copy of
+            /// the store: each field is cut and moved down).
+            pub fn keep_range(&mut self, range: std::ops::Range<usize>) {
+                $( if !self.$name.is_empty() {
+                    self.$name.truncate(range.end);
+                    self.$name.drain(..range.start);
+                } )*
+            }
+
+            /// `front`, then this store's particles, then `back` (stores of
+            /// the same families), built one field at a time, so that only
+            /// one field's copy is held beside the stores.
+            pub fn between(&mut self, front: &Particles, back: &Particles) {
+                if front.is_empty() && back.is_empty() {
+                    return;
+                }
+                let n = front.len() + self.len() + back.len();
+                $( if !self.$name.is_empty() || !front.$name.is_empty() || !back.$name.is_empty() {
+                    let mut v = Vec::with_capacity(n);
+                    v.extend_from_slice(&front.$name);
+                    v.extend_from_slice(&self.$name);
+                    v.extend_from_slice(&back.$name);
+                    self.$name = v;
+                } )*
             }
 
             /// Appends every particle of `o` (which holds the same

@@ -129,9 +129,10 @@ impl Particles {
     }
 
     /// Reorders every field: particle k of the result is particle
-    /// `order[k]` of the old store.
+    /// `order[k]` of the old store (one field at a time: the store is not
+    /// copied whole).
     pub fn permute(&mut self, order: &[usize]) {
-        *self = self.select(order);
+        self.reorder(order);
     }
 
     /// True when the store holds family `f`.

@@ -31,7 +31,9 @@ impl<K: Kernel, B: Boundary> Stage<K, B> for DriftStage {
 /// Drifts every particle to the next end of a step; returns the time
 /// advanced.
 pub fn advance<B>(cx: &Ctx<'_, B>, st: &mut State) -> f64 {
-    let mut p = st.take_locals();
+    // The ghosts cut off in place (`State::take_locals` copies the locals
+    // out of a store with ghosts).
+    let mut p = st.halo.into_locals(std::mem::take(&mut st.parts));
     // The first step of a block sorts the particles by key.
     st.sort_due |= st.clock.tick == 0;
     let next_local = p.tick_end.iter().copied().min().unwrap_or(TICKS);
