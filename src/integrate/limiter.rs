@@ -39,8 +39,8 @@ pub trait LimiterExchange {
     /// Lowers each owner's value of `field` to the smallest its ghosts
     /// hold (ghost entries of `INFINITY` carry nothing).
     fn min_to_owners(&mut self, field: &mut [f64]);
-    /// True when `local` is true on some rank.
-    fn any(&mut self, local: bool) -> bool;
+    /// Every rank's `local` count, in rank order, on every rank.
+    fn counts(&mut self, local: usize) -> Vec<usize>;
     /// Every rank's `local`, concatenated in rank order, on every rank.
     fn all_gather(&mut self, local: &[f64]) -> Vec<f64>;
     /// This rank's number.
@@ -53,8 +53,8 @@ pub struct Alone;
 impl LimiterExchange for Alone {
     fn refresh(&mut self, _: &mut [f64]) {}
     fn min_to_owners(&mut self, _: &mut [f64]) {}
-    fn any(&mut self, local: bool) -> bool {
-        local
+    fn counts(&mut self, local: usize) -> Vec<usize> {
+        vec![local]
     }
     fn all_gather(&mut self, local: &[f64]) -> Vec<f64> {
         local.to_vec()
@@ -111,7 +111,10 @@ pub fn settled_limits<B: Boundary>(
                 sources.push(i);
             }
         }
-        if !ranks.any(!sources.is_empty()) {
+        // Every rank's count of sources, in one reduction: whether any
+        // rank has one, and where each rank's sit in the gathered lists.
+        let counts = ranks.counts(sources.len());
+        if counts.iter().all(|&c| c == 0) {
             return bound;
         }
         limit = spread_limits(
@@ -120,6 +123,7 @@ pub fn settled_limits<B: Boundary>(
             h,
             own.clone(),
             &sources,
+            &counts,
             step,
             tree,
             factor,
@@ -133,7 +137,8 @@ pub fn settled_limits<B: Boundary>(
 /// rank, and they on the sources, for the pairs r_ab < max(H_a, H_b). The
 /// sources' positions, H and steps go to every rank, which pairs them with
 /// its own particles through `tree`; a source's own bound is the smallest
-/// any rank found. Infinite where nothing limits; own indices only.
+/// any rank found. `counts` holds every rank's number of sources.
+/// Infinite where nothing limits; own indices only.
 #[allow(clippy::too_many_arguments)]
 fn spread_limits<B: Boundary>(
     bnd: &B,
@@ -141,6 +146,7 @@ fn spread_limits<B: Boundary>(
     h: &[f64],
     own: Range<usize>,
     sources: &[usize],
+    counts: &[usize],
     step: &[f64],
     tree: &ScatterTree,
     factor: f64,
@@ -151,7 +157,6 @@ fn spread_limits<B: Boundary>(
         .flat_map(|&i| [pos[i][0], pos[i][1], pos[i][2], h[i], step[i]])
         .collect();
     let all = ranks.all_gather(&mine);
-    let counts = ranks.all_gather(&[sources.len() as f64]);
     let limit: Vec<AtomicU64> = (0..pos.len())
         .map(|_| AtomicU64::new(f64::INFINITY.to_bits()))
         .collect();
@@ -199,7 +204,7 @@ fn spread_limits<B: Boundary>(
     // Each source's bound: the smallest of every rank's, from the
     // concatenation of every rank's list for all sources.
     let every = ranks.all_gather(&theirs);
-    let offset: usize = counts[..ranks.rank()].iter().map(|&c| c as usize).sum();
+    let offset: usize = counts[..ranks.rank()].iter().sum();
     for (j, &i) in sources.iter().enumerate() {
         let s = offset + j;
         let smallest = every

@@ -150,3 +150,37 @@ impl Particles {
         declare::words(FIELDS, self.families, true)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Five particles whose every field differs, holding `families`.
+    fn store(families: Families) -> Particles {
+        let mut p = Particles::zeroed(5, Families::ALL);
+        for i in 0..5 {
+            p.id[i] = 10 + i as u64;
+            p.pos[i] = [i as f64, 0.5, -1.0];
+            p.h[i] = 0.1 * i as f64;
+            p.time_bin[i] = i as u8;
+        }
+        p.with_families(families)
+    }
+
+    #[test]
+    fn in_place_reorders_and_cuts_match_select() {
+        for fam in [Families::ALL, Families::of(false, false)] {
+            let p = store(fam);
+            let order = [3, 0, 4, 1, 2];
+            let mut q = p.clone();
+            q.permute(&order);
+            assert_eq!(q, p.select(&order));
+            let mut q = p.clone();
+            q.keep_range(1..4);
+            assert_eq!(q, p.select(&[1, 2, 3]));
+            let mut q = p.select(&[2, 3]);
+            q.between(&p.select(&[0, 1]), &p.select(&[4]));
+            assert_eq!(q, p);
+        }
+    }
+}

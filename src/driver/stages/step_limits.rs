@@ -128,8 +128,12 @@ impl LimiterExchange for HaloExchange<'_> {
     fn min_to_owners(&mut self, field: &mut [f64]) {
         self.halo.min_to_owners(self.comm, field, f64::INFINITY);
     }
-    fn any(&mut self, local: bool) -> bool {
-        self.comm.max_u64(local as u64) == 1
+    fn counts(&mut self, local: usize) -> Vec<usize> {
+        // One reduction: each rank sums its count into its own slot.
+        let mut slots = vec![0u64; self.comm.size()];
+        slots[self.comm.rank()] = local as u64;
+        let all = self.comm.sum_u64s(&slots);
+        all.into_iter().map(|c| c as usize).collect()
     }
     fn all_gather(&mut self, local: &[f64]) -> Vec<f64> {
         self.comm.all_gather_f64(local)
