@@ -3,8 +3,9 @@
 //! one HDF5 file written atomically (a crash while writing leaves the
 //! previous checkpoint).
 //!
-//! Layout (format 4; format 3 had no `/State/UpdatesSinceSort` and its
-//! runs no `sorted` diagnostics column, format 2 had records of every
+//! Layout (format 5; format 4's runs of gas without a correction had a
+//! `wall_pou` diagnostics column and no `wall_switches`, format 3 had no
+//! `/State/UpdatesSinceSort` and its runs no `sorted` column, format 2 had records of every
 //! field of every family, [`RECORD_WORDS`] words, and format 1 kept m du/dt
 //! of viscosity in a column of its own):
 //! - `/Particles/Records`: N × `/State/RecordWords` u64, every field of
@@ -45,13 +46,14 @@ pub fn checkpoint_path(dir: &Path) -> PathBuf {
     dir.join("checkpoint").join("checkpoint.h5")
 }
 
-/// The checkpoint format this consph writes and reads (4: with
-/// `/State/UpdatesSinceSort`, and the `sorted` column in the diagnostics
-/// the run appends to).
-pub const FORMAT_VERSION: u32 = 4;
+/// The checkpoint format this consph writes and reads (5: the state of
+/// format 4, with `/State/UpdatesSinceSort`; the diagnostics the run
+/// appends to have the stage columns of the fused sums, `wall_switches`
+/// and no `wall_pou` for gas without a correction).
+pub const FORMAT_VERSION: u32 = 5;
 
 /// What `/State/Format` says; a file with another is refused.
-const FORMAT: &str = "consph checkpoint 4";
+const FORMAT: &str = "consph checkpoint 5";
 
 /// Where a run is, besides its particles.
 #[derive(Debug, Clone, PartialEq)]
