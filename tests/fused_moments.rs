@@ -128,29 +128,24 @@ fn moments_of_the_force_loop_are_the_pass_bits() {
     partition_of_unity::<WendlandC4, _, false, false>(&bnd, &mut pass, &groups, &all, &tree, &());
     let scatter = ScatterTree::build(&groups, &fused.h);
     let visc = ViscosityParams::default();
-    let out = hydro_forces::<WendlandC4, _, NoCorrection, true>(
-        &bnd,
-        &fused,
-        &groups,
-        &all,
-        &scatter,
-        &visc,
-        0.0,
-        &[],
-        &(),
-    );
+    macro_rules! forces {
+        ($mom:expr) => {
+            hydro_forces::<WendlandC4, _, NoCorrection, $mom>(
+                &bnd,
+                &fused,
+                &groups,
+                &all,
+                &scatter,
+                &visc,
+                0.0,
+                &[],
+                &(),
+            )
+        };
+    }
+    let out = forces!(true);
     // The forces themselves are those of the loop without the moments.
-    let plain = hydro_forces::<WendlandC4, _, NoCorrection, false>(
-        &bnd,
-        &fused,
-        &groups,
-        &all,
-        &scatter,
-        &visc,
-        0.0,
-        &[],
-        &(),
-    );
+    let plain = forces!(false);
     for (i, (f, g)) in out.iter().zip(&plain).enumerate() {
         assert_eq!((f.acc, f.du_dt, f.v_sig), (g.acc, g.du_dt, g.v_sig), "{i}");
         store_moments(&mut fused, i, &f.moments);
