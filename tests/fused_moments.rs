@@ -10,6 +10,7 @@ use consph::hydro::correction::NoCorrection;
 use consph::hydro::density::{solve_density_within, DensityParams, Within};
 use consph::hydro::force::{hydro_forces, ViscosityParams};
 use consph::hydro::partition_of_unity::{partition_of_unity, store_moments};
+use consph::hydro::velocity_gradients::VelocitySums;
 use consph::kernel::WendlandC4;
 use consph::neighbours::{NeighbourTree, ScatterTree};
 use consph::particles::Particles;
@@ -68,10 +69,15 @@ fn solved<const ZETA: bool>() -> (
         &(),
     )
     .expect("the h solve");
-    assert_eq!(out.velocity.len(), N, "every particle's sums");
+    assert_eq!(out.curl.len(), N, "every particle's sums");
     // ∇·v, |∇×v| and ζ by store index, finished as the switches stage does.
     let mut curl = vec![0.0; N];
-    for &(i, s) in &out.velocity {
+    for i in 0..N {
+        let s = VelocitySums {
+            div: p.div_v[i],
+            curl: out.curl[i],
+            zeta: if ZETA { p.zeta[i] } else { 0.0 },
+        };
         let g = s.finish::<WendlandC4>(p.h[i], p.omega[i], p.rho[i]);
         p.div_v[i] = g.div_v;
         curl[i] = g.curl_v;

@@ -10,7 +10,6 @@ use crate::diagnostics::Timers;
 use crate::domain::{Halo, KeySplit};
 use crate::hydro::correction::Built;
 use crate::hydro::density::DensityReport;
-use crate::hydro::velocity_gradients::VelocitySums;
 use crate::integrate::Clock;
 use crate::math::Vec3;
 use crate::neighbours::{NeighbourTree, ScatterTree};
@@ -100,13 +99,14 @@ pub struct Scratch {
     /// The scatter tree over the store (forces, limiter).
     pub scatter: Option<ScatterTree>,
     /// |∇×v| of this rank's particles (hydrodynamics), for the Balsara
-    /// switch.
-    pub curl: Vec<f64>,
-    /// The velocity sums of the h solve at each active particle's final H
-    /// (this rank's particles; with [`RunPlan::fused_moments`]).
+    /// switch. With [`RunPlan::fused_moments`], from the density stage to
+    /// the switches stage the active particles' raw sums (and in the
+    /// particles' `div_v` and `zeta` too: [`VelocitySums`]), which the
+    /// switches stage finishes.
     ///
     /// [`RunPlan::fused_moments`]: RunPlan::fused_moments
-    pub velocity: Vec<VelocitySums>,
+    /// [`VelocitySums`]: crate::hydro::velocity_gradients::VelocitySums
+    pub curl: Vec<f64>,
     /// The consistency correction's state within a step.
     pub correction: CorrectionState,
     /// With `output.force_fields`, per particle of this rank: the

@@ -142,9 +142,6 @@ fn group_moments<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool>(
     }
     let h_max = g.flagged_h_max(active, &p.h);
     cand.gather(tree, g.centre, g.extent + h_max, &p.pos, volume);
-    if VEL {
-        cand.fill_velocities(&p.vel, &p.mass);
-    }
     // A plain loop, so that `moments` inlines into the caller's AVX2 build
     // (an iterator adapter's closure would stay in the baseline build).
     let mut out = Vec::with_capacity(g.range().len());
@@ -159,7 +156,7 @@ fn group_moments<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool>(
             false => select_within(bnd, x, h, cand, scratch, true),
         };
         let v = match VEL {
-            true => velocity_sums::<K, ZETA>(p.vel[i], h, cand, scratch, soft),
+            true => velocity_sums::<K, ZETA>(p.vel[i], h, cand, scratch, &p.vel, &p.mass, soft),
             false => VelocitySums::default(),
         };
         out.push((moments::<K>(h, scratch), v));

@@ -56,16 +56,20 @@ impl VelocitySums {
 
 /// The sums of the particle at velocity `va` with support `h` over its near
 /// list `near` (selected within `h` from `c`, with displacements x_b − x_a
-/// and slots), whose candidates carry velocities and masses
-/// ([`Candidates::fill_velocities`]); ζ's with `ZETA`. The lanes are those
-/// of the density loops: pair j in lane j mod 4, the tail past the last
-/// full chunk in lane 0.
+/// and slots), reading the neighbours' velocities and masses from the
+/// store's `vel` and `mass` (no copy per candidate: a group's candidates
+/// may be a large share of the store); ζ's with `ZETA`. The lanes are
+/// those of the density loops: pair j in lane j mod 4, the tail past the
+/// last full chunk in lane 0.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 pub fn velocity_sums<K: Kernel, const ZETA: bool>(
     va: Vec3,
     h: f64,
     c: &Candidates,
     near: &PairScratch,
+    vel: &[Vec3],
+    mass: &[f64],
     soft: Softening<K>,
 ) -> VelocitySums {
     let k = near.len;
@@ -74,7 +78,7 @@ pub fn velocity_sums<K: Kernel, const ZETA: bool>(
     let [dx, dy, dz] = &near.dx;
     let (dx, dy, dz) = (&dx[..k], &dy[..k], &dz[..k]);
     let slots = near.slots();
-    let [vx, vy, vz, mb] = &c.vel_mass;
+    let index = &c.index[..];
     let mut div = [0.0; LANES];
     let mut curl = [[0.0; LANES]; 3];
     let mut zeta = [0.0; LANES];
@@ -85,15 +89,16 @@ pub fn velocity_sums<K: Kernel, const ZETA: bool>(
         ($l:expr, $j:expr) => {{
             let (l, j): (usize, usize) = ($l, $j);
             let q = (r2s[j] * inv_h2).sqrt().min(1.0);
-            let s = slots[j] as usize;
-            let (ux, uy, uz) = (va[0] - vx[s], va[1] - vy[s], va[2] - vz[s]);
-            let md = mb[s] * K::df_over_q(q);
+            let b = index[slots[j] as usize] as usize;
+            let (vb, mb) = (vel[b], mass[b]);
+            let (ux, uy, uz) = (va[0] - vb[0], va[1] - vb[1], va[2] - vb[2]);
+            let md = mb * K::df_over_q(q);
             div[l] += md * (ux * dx[j] + uy * dy[j] + uz * dz[j]);
             curl[0][l] += md * (uy * dz[j] - uz * dy[j]);
             curl[1][l] += md * (uz * dx[j] - ux * dz[j]);
             curl[2][l] += md * (ux * dy[j] - uy * dx[j]);
             if ZETA && r2s[j] > 0.0 {
-                zeta[l] += mb[s] * soft.table().deps_shape(q);
+                zeta[l] += mb * soft.table().deps_shape(q);
             }
         }};
     }

@@ -29,9 +29,6 @@ pub struct Candidates {
     pub segments: Vec<Segment>,
     /// The radius about `centre` that these candidates cover.
     pub radius: f64,
-    /// Velocities (x, y, z) and masses of the candidates, when a loop asks
-    /// for them ([`Candidates::fill_velocities`]).
-    pub vel_mass: [Vec<f64>; 4],
 }
 
 impl Candidates {
@@ -60,20 +57,6 @@ impl Candidates {
         tree.within_segments(centre, radius, pos, &mut self.index, &mut self.segments);
         self.radius = radius;
         self.refill(pos, weight);
-    }
-
-    /// Fills `vel_mass` with the candidates' velocities and masses.
-    pub fn fill_velocities(&mut self, vel: &[Vec3], mass: &[f64]) {
-        for v in self.vel_mass.iter_mut() {
-            v.clear();
-        }
-        for &i in &self.index {
-            let i = i as usize;
-            for d in 0..3 {
-                self.vel_mass[d].push(vel[i][d]);
-            }
-            self.vel_mass[3].push(mass[i]);
-        }
     }
 
     /// Refreshes positions and weights of the current candidates (after the

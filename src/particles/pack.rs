@@ -25,7 +25,9 @@ mod tests {
 
     #[test]
     fn words_follow_the_declaration() {
-        assert_eq!((RECORD_WORDS, GHOST_WORDS), (40, 6));
+        // Ghosts: ID, position, velocity (for the h solve's velocity sums),
+        // mass and H.
+        assert_eq!((RECORD_WORDS, GHOST_WORDS), (40, 9));
     }
 
     #[test]

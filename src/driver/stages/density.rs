@@ -108,9 +108,7 @@ impl<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool> Stage<K, B>
             .collect();
         let bar = cx.stage_bar("density: h solve", st.halo.local.len());
         if VEL {
-            let v = &mut st.scratch.velocity;
-            v.clear();
-            v.resize(st.halo.local.len(), Default::default());
+            st.scratch.curl = vec![0.0; st.halo.local.len()];
         }
         let local_tree = st.timers.time(StageId::Tree, || {
             NeighbourTree::build(&st.groups, &st.sim_box)
@@ -144,8 +142,14 @@ impl<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool> Stage<K, B>
             let out = cx.comm.agree(out)?;
             let c = &mut st.scratch.computed;
             c.density = c.density.merge(out.report);
-            for &(i, s) in &out.velocity {
-                st.scratch.velocity[i - own.start] = s;
+            // The raw sums, finished by the switches stage (∇·v's and ζ's
+            // are in the particles).
+            if VEL {
+                for (k, i) in own.clone().enumerate() {
+                    if todo[k] {
+                        st.scratch.curl[k] = out.curl[i];
+                    }
+                }
             }
             // A member short of neighbours asks for what it lacked, and a
             // margin; it alone is solved again.

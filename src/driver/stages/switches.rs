@@ -1,7 +1,9 @@
 //! The switches stage (gas with no correction, [`RunPlan::fused_moments`]):
 //! ∇·v, |∇×v| and, with adaptive softening, ζ of the active particles from
 //! the velocity sums the h solve took at their final H
-//! ([`crate::hydro::velocity_gradients`]), then the Balsara factors
+//! ([`crate::hydro::velocity_gradients`]; the density stage leaves them
+//! raw in `div_v`, `zeta` and the scratch's `curl`, with no array of
+//! their own), then the Balsara factors
 //! (Balsara 1995; 1 when the switch is off), refreshed on the ghosts with
 //! ζ. With a correction the partition-of-unity pass does this
 //! (`partition.rs`); M0, G and M1 come with the forces here.
@@ -11,6 +13,7 @@ use crate::diagnostics::StageId;
 use crate::driver::{Ctx, State};
 use crate::hydro::force::ViscosityParams;
 use crate::hydro::switches::balsara;
+use crate::hydro::velocity_gradients::VelocitySums;
 use crate::kernel::Kernel;
 use crate::scene::RunPlan;
 use crate::space::Boundary;
@@ -51,12 +54,15 @@ impl<K: Kernel, B: Boundary, const ZETA: bool> Stage<K, B> for SwitchStage<K, ZE
         let tick = st.clock.tick;
         let p = &mut st.parts;
         let curl = &mut st.scratch.curl;
-        *curl = vec![0.0; own.len()];
         for (k, i) in own.enumerate() {
             if p.tick_end[i] != tick {
                 continue;
             }
-            let sums = &st.scratch.velocity[k];
+            let sums = VelocitySums {
+                div: p.div_v[i],
+                curl: curl[k],
+                zeta: if ZETA { p.zeta[i] } else { 0.0 },
+            };
             let g = sums.finish::<K>(p.h[i], p.omega[i], p.rho[i]);
             p.div_v[i] = g.div_v;
             curl[k] = g.curl_v;

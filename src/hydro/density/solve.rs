@@ -37,6 +37,8 @@ const TIGHT_MARGIN: f64 = 1.04;
 const NEWTON_ITERATIONS: u32 = 30;
 /// Iterations after which a particle is declared unconverged.
 const MAX_ITERATIONS: u32 = 200;
+/// Groups solved in one parallel batch before their results are stored.
+const SOLVE_BATCH: usize = 4096;
 /// Relative margin added to the group's query radius.
 const QUERY_MARGIN: f64 = 1.05;
 /// The near list of a particle reaches this factor beyond its H, so that
@@ -212,9 +214,10 @@ pub struct SolveOutcome {
     /// their reach, with the radius they needed; their results are not
     /// stored.
     pub short: Vec<(usize, f64)>,
-    /// The solved members (indices into the store) with their velocity
-    /// sums at the final H, when the solve was asked for them.
-    pub velocity: Vec<(usize, VelocitySums)>,
+    /// With velocity sums: the raw |∇×v| sum of each solved member at its
+    /// final H (by store index; 0 elsewhere), whose raw ∇·v and ζ sums are
+    /// in its `div_v` and `zeta` ([`VelocitySums`]); empty without.
+    pub curl: Vec<f64>,
 }
 
 /// Solves H, ρ, Ω and the neighbour count of every particle, in parallel
@@ -250,10 +253,13 @@ pub fn solve_density<K: Kernel, B: Boundary>(
 /// result depends only on the particles within its near lists and their
 /// order, so a member solved here gives the same bits as on one rank.
 ///
-/// With `VEL` each solved member's velocity sums at its final H are
-/// returned too (the near list within H, which they share with the
+/// With `VEL` each solved member's velocity sums at its final H are taken
+/// too (the near list within H, which they share with the
 /// partition-of-unity pass: [`crate::hydro::velocity_gradients`]), ζ's
-/// with `ZETA`; that needs the velocities of the whole store.
+/// with `ZETA`; that needs the velocities of the whole store. They are
+/// left raw, for [`VelocitySums::finish`]: ∇·v's and ζ's in the member's
+/// `div_v` and `zeta`, |∇×v|'s in [`SolveOutcome::curl`] (no array of
+/// sums of their own: this is the h solve's peak of memory).
 pub fn solve_density_within<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool>(
     bnd: &B,
     parts: &mut Particles,
@@ -265,29 +271,48 @@ pub fn solve_density_within<K: Kernel, B: Boundary, const VEL: bool, const ZETA:
 ) -> Result<SolveOutcome, DensityError> {
     assert_eq!(within.reach.len(), parts.len());
     assert_eq!(within.pending.len(), parts.len());
-    let p: &Particles = parts;
     let soft = Softening::<K>::new();
-    let results: Vec<GroupResult> = groups
-        .par_iter()
-        .map_init(
-            || (Candidates::default(), PairScratch::default()),
-            |(cand, near), g| {
-                // Compiled for AVX2 when the CPU has it (no FMA: same bits).
-                let res = crate::simd::best(
-                    #[inline(always)]
-                    || {
-                        solve_group::<K, B, VEL, ZETA>(
-                            bnd, p, g, within, tree, params, cand, near, soft,
-                        )
-                    },
-                );
-                progress.advance(g.range().len() as u64);
-                res
-            },
-        )
-        .collect::<Result<_, _>>()?;
     let mut out = SolveOutcome::default();
-    for (g, r) in groups.iter().zip(results) {
+    if VEL {
+        out.curl = vec![0.0; parts.len()];
+    }
+    // In batches of groups, each stored before the next is solved: the
+    // per-group results (about 80 bytes per member) are never held for
+    // the whole store at once.
+    for batch in groups.chunks(SOLVE_BATCH) {
+        let p: &Particles = parts;
+        let results: Vec<GroupResult> = batch
+            .par_iter()
+            .map_init(
+                || (Candidates::default(), PairScratch::default()),
+                |(cand, near), g| {
+                    // Compiled for AVX2 when the CPU has it (no FMA: same bits).
+                    let res = crate::simd::best(
+                        #[inline(always)]
+                        || {
+                            solve_group::<K, B, VEL, ZETA>(
+                                bnd, p, g, within, tree, params, cand, near, soft,
+                            )
+                        },
+                    );
+                    progress.advance(g.range().len() as u64);
+                    res
+                },
+            )
+            .collect::<Result<_, _>>()?;
+        store_results::<VEL, ZETA>(parts, batch, results, &mut out);
+    }
+    Ok(out)
+}
+
+/// Stores the results of the groups `batch` in `parts` and `out`.
+fn store_results<const VEL: bool, const ZETA: bool>(
+    parts: &mut Particles,
+    batch: &[Group],
+    results: Vec<GroupResult>,
+    out: &mut SolveOutcome,
+) {
+    for (g, r) in batch.iter().zip(results) {
         out.report = out.report.merge(r.report);
         for (k, i) in g.range().enumerate() {
             match r.state[k] {
@@ -300,13 +325,17 @@ pub fn solve_density_within<K: Kernel, B: Boundary, const VEL: bool, const ZETA:
                     parts.neighbours[i] = r.count[k];
                     parts.work[i] = r.work[k];
                     if VEL {
-                        out.velocity.push((i, r.velocity[k]));
+                        let s = r.velocity[k];
+                        parts.div_v[i] = s.div;
+                        out.curl[i] = s.curl;
+                        if ZETA {
+                            parts.zeta[i] = s.zeta;
+                        }
                     }
                 }
             }
         }
     }
-    Ok(out)
 }
 
 #[inline(always)]
@@ -351,9 +380,6 @@ fn solve_group<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool>(
         &p.pos,
         &p.mass,
     );
-    if VEL {
-        cand.fill_velocities(&p.vel, &p.mass);
-    }
     out.report.queries += 1;
     let norm = 4.0 * PI / 3.0 * K::SIGMA;
     'members: for k in 0..n {
@@ -392,9 +418,6 @@ fn solve_group<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool>(
                 if offset + near_radius > cand.radius {
                     let r = (offset.max(g.extent) + near_radius) * QUERY_MARGIN;
                     cand.gather(tree, g.centre, r, &p.pos, &p.mass);
-                    if VEL {
-                        cand.fill_velocities(&p.vel, &p.mass);
-                    }
                     out.report.queries += 1;
                 }
                 if bnd.contains_ball(xa, near_radius) {
@@ -426,7 +449,8 @@ fn solve_group<K: Kernel, B: Boundary, const VEL: bool, const ZETA: bool>(
                         true => displacements_within(&Open, xa, m.h, cand, near),
                         false => displacements_within(bnd, xa, m.h, cand, near),
                     };
-                    out.velocity[k] = velocity_sums::<K, ZETA>(p.vel[i], m.h, cand, near, soft);
+                    out.velocity[k] =
+                        velocity_sums::<K, ZETA>(p.vel[i], m.h, cand, near, &p.vel, &p.mass, soft);
                 }
                 break;
             }

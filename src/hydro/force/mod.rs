@@ -199,63 +199,69 @@ pub fn hydro_forces<K: Kernel, B: Boundary, C: Correction, const MOM: bool>(
             .collect(),
         false => Vec::new(),
     };
-    let per_group: Vec<Vec<ForceOut>> = groups
-        .par_iter()
-        .map_init(
-            Default::default,
-            |(gath, buf): &mut (Gathered, plain::PairBuf), g| {
-                if !g.range().any(|i| active[i]) {
-                    progress.advance(g.range().len() as u64);
-                    return vec![ForceOut::default(); g.range().len()];
-                }
-                let g_hmax = g.flagged_h_max(active, &parts.h);
-                gath.idx.clear();
-                tree.candidates(bnd, g, g_hmax, &parts.pos, &parts.h, &mut gath.idx);
-                gath.fill(parts, pf, K::SIGMA);
-                if C::WIDTH > 0 && C::CONSERVATIVE {
-                    gath.fill_corrections(corr, stride);
-                }
-                if !zf.is_empty() {
-                    gath.fill_apart(&pt, &zf);
-                }
-                // A plain loop inside the closure, so that the pair loops inline
-                // into its AVX2 build (an iterator adapter's own closures would
-                // stay in the baseline build).
-                let mut out = Vec::with_capacity(g.range().len());
-                crate::simd::best(
-                    #[inline(always)]
-                    || {
-                        for a in g.range() {
-                            out.push(match active[a] {
-                                true if C::WIDTH == 0 && visc.conductivity > 0.0 => {
-                                    plain::particle_force::<K, B, true, MOM>(
-                                        bnd, parts, &pt, pf, a, gath, visc, buf,
-                                    )
-                                }
-                                true if C::WIDTH == 0 => plain::particle_force::<K, B, false, MOM>(
-                                    bnd, parts, &pt, pf, a, gath, visc, buf,
-                                ),
-                                true => corrected_force::<K, B, C>(
-                                    bnd,
-                                    parts,
-                                    &pt,
-                                    &corr[a * stride..(a + 1) * stride],
-                                    a,
-                                    gath,
-                                    visc,
-                                    &zf,
-                                ),
-                                false => ForceOut::default(),
-                            });
-                        }
-                    },
-                );
+    // One output, cut into each group's slice: no per-group Vecs to
+    // flatten (they held the forces twice at the peak).
+    let total = groups.iter().map(|g| g.range().len()).sum();
+    let mut out = vec![ForceOut::default(); total];
+    let mut slices = Vec::with_capacity(groups.len());
+    let mut rest = &mut out[..];
+    for g in groups {
+        let (mine, more) = rest.split_at_mut(g.range().len());
+        slices.push(mine);
+        rest = more;
+    }
+    groups.par_iter().zip(slices).for_each_init(
+        Default::default,
+        |(gath, buf): &mut (Gathered, plain::PairBuf), (g, dst)| {
+            if !g.range().any(|i| active[i]) {
                 progress.advance(g.range().len() as u64);
-                out
-            },
-        )
-        .collect();
-    per_group.into_iter().flatten().collect()
+                return;
+            }
+            let g_hmax = g.flagged_h_max(active, &parts.h);
+            gath.idx.clear();
+            tree.candidates(bnd, g, g_hmax, &parts.pos, &parts.h, &mut gath.idx);
+            gath.fill(parts, pf, K::SIGMA);
+            if C::WIDTH > 0 && C::CONSERVATIVE {
+                gath.fill_corrections(corr, stride);
+            }
+            if !zf.is_empty() {
+                gath.fill_apart(&pt, &zf);
+            }
+            // A plain loop inside the closure, so that the pair loops inline
+            // into its AVX2 build (an iterator adapter's own closures would
+            // stay in the baseline build).
+            crate::simd::best(
+                #[inline(always)]
+                || {
+                    for (k, a) in g.range().enumerate() {
+                        dst[k] = match active[a] {
+                            true if C::WIDTH == 0 && visc.conductivity > 0.0 => {
+                                plain::particle_force::<K, B, true, MOM>(
+                                    bnd, parts, &pt, pf, a, gath, visc, buf,
+                                )
+                            }
+                            true if C::WIDTH == 0 => plain::particle_force::<K, B, false, MOM>(
+                                bnd, parts, &pt, pf, a, gath, visc, buf,
+                            ),
+                            true => corrected_force::<K, B, C>(
+                                bnd,
+                                parts,
+                                &pt,
+                                &corr[a * stride..(a + 1) * stride],
+                                a,
+                                gath,
+                                visc,
+                                &zf,
+                            ),
+                            false => ForceOut::default(),
+                        };
+                    }
+                },
+            );
+            progress.advance(g.range().len() as u64);
+        },
+    );
+    out
 }
 
 /// Lanes of the pair sums (fixed, so the order does not depend on the
