@@ -7,10 +7,10 @@
 //! clustering.
 
 use consph::hydro::correction::NoCorrection;
+use consph::hydro::density::VelocitySums;
 use consph::hydro::density::{solve_density_within, DensityParams, Within};
 use consph::hydro::force::{hydro_forces, ViscosityParams};
 use consph::hydro::partition_of_unity::{partition_of_unity, store_moments};
-use consph::hydro::velocity_gradients::VelocitySums;
 use consph::kernel::WendlandC4;
 use consph::neighbours::{NeighbourTree, ScatterTree};
 use consph::particles::Particles;

@@ -105,7 +105,7 @@ pub struct Scratch {
     /// switches stage finishes.
     ///
     /// [`RunPlan::fused_moments`]: RunPlan::fused_moments
-    /// [`VelocitySums`]: crate::hydro::velocity_gradients::VelocitySums
+    /// [`VelocitySums`]: crate::hydro::density::VelocitySums
     pub curl: Vec<f64>,
     /// The consistency correction's state within a step.
     pub correction: CorrectionState,

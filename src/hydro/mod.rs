@@ -10,4 +10,3 @@ pub mod neighbour_number;
 pub mod params;
 pub mod partition_of_unity;
 pub mod switches;
-pub mod velocity_gradients;

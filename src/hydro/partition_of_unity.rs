@@ -14,10 +14,10 @@
 //!
 //! With hydrodynamics the same pass gives the velocity divergence and curl
 //! for the viscosity switches, and with adaptive softening ζ
-//! ([`crate::hydro::velocity_gradients`]), over the same near lists.
+//! ([`crate::hydro::density::velocity_sums`]), over the same near lists.
 
 use crate::hydro::density::{lane_sum, select_within, PairScratch, LANES};
-use crate::hydro::velocity_gradients::{velocity_sums, VelocitySums};
+use crate::hydro::density::{velocity_sums, VelocitySums};
 use crate::kernel::Kernel;
 use crate::kernel::Softening;
 use crate::math::norm;

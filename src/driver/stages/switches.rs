@@ -1,7 +1,7 @@
 //! The switches stage (gas with no correction, [`RunPlan::fused_moments`]):
 //! ∇·v, |∇×v| and, with adaptive softening, ζ of the active particles from
 //! the velocity sums the h solve took at their final H
-//! ([`crate::hydro::velocity_gradients`]; the density stage leaves them
+//! ([`crate::hydro::density::velocity_sums`]; the density stage leaves them
 //! raw in `div_v`, `zeta` and the scratch's `curl`, with no array of
 //! their own), then the Balsara factors
 //! (Balsara 1995; 1 when the switch is off), refreshed on the ghosts with
@@ -11,9 +11,9 @@
 use super::Stage;
 use crate::diagnostics::StageId;
 use crate::driver::{Ctx, State};
+use crate::hydro::density::VelocitySums;
 use crate::hydro::force::ViscosityParams;
 use crate::hydro::switches::balsara;
-use crate::hydro::velocity_gradients::VelocitySums;
 use crate::kernel::Kernel;
 use crate::scene::RunPlan;
 use crate::space::Boundary;

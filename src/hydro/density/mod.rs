@@ -9,6 +9,7 @@
 mod guess;
 mod solve;
 mod sums;
+mod velocity;
 
 pub use guess::{first_guess, first_guess_distributed};
 pub use solve::{
@@ -16,3 +17,4 @@ pub use solve::{
     Within,
 };
 pub use sums::{density_sums, lane_sum, select_within, DensitySums, PairScratch, LANES};
+pub use velocity::{velocity_sums, VelocityGradients, VelocitySums};

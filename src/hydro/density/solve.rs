@@ -17,7 +17,7 @@
 //! re-queries only when a member's sphere leaves the candidates' sphere.
 
 use super::sums::{density_sums, displacements_within, select_within, tighten, PairScratch};
-use crate::hydro::velocity_gradients::{velocity_sums, VelocitySums};
+use super::velocity::{velocity_sums, VelocitySums};
 use crate::kernel::{Kernel, Softening};
 use crate::neighbours::{Candidates, NeighbourTree};
 use crate::particles::Particles;
@@ -255,7 +255,7 @@ pub fn solve_density<K: Kernel, B: Boundary>(
 ///
 /// With `VEL` each solved member's velocity sums at its final H are taken
 /// too (the near list within H, which they share with the
-/// partition-of-unity pass: [`crate::hydro::velocity_gradients`]), ζ's
+/// partition-of-unity pass: [`crate::hydro::density::velocity_sums`]), ζ's
 /// with `ZETA`; that needs the velocities of the whole store. They are
 /// left raw, for [`VelocitySums::finish`]: ∇·v's and ζ's in the member's
 /// `div_v` and `zeta`, |∇×v|'s in [`SolveOutcome::curl`] (no array of

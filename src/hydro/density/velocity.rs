@@ -14,7 +14,7 @@
 //! same near list (the candidates within H in index order), so they give
 //! the same bits.
 
-use crate::hydro::density::{lane_sum, PairScratch, LANES};
+use super::sums::{lane_sum, PairScratch, LANES};
 use crate::kernel::{Kernel, Softening};
 use crate::math::{norm, Vec3};
 use crate::neighbours::Candidates;
