@@ -42,7 +42,7 @@ pub struct PairScratch {
     pub dx: [Vec<f64>; 3],
     index: Vec<u32>,
     /// Keep each entry's candidate slot in lists selected without
-    /// displacements too, so that [`displacements_within`] can finish a
+    /// displacements too, so that `displacements_within` can finish a
     /// list cut from them.
     pub keep_slots: bool,
     /// Length of the near list.
