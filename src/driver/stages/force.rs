@@ -61,9 +61,13 @@ pub fn of<K: Kernel, B: Boundary>(plan: &RunPlan) -> Option<super::BoxedStage<K,
         CorrectionKind::Iad0 => with!(c::Iad0, false),
         CorrectionKind::Msph => with!(c::Msph, false),
         CorrectionKind::Kgf => with!(c::Kgf, false),
-        CorrectionKind::None => with!(c::NoCorrection, true),
-        CorrectionKind::Shepard | CorrectionKind::ConsistentShepard => {
-            with!(c::NoCorrection, false)
+        // The loop carries the moments exactly when the plan has no pass
+        // for them (one rule: `RunPlan::fused_moments`).
+        CorrectionKind::None | CorrectionKind::Shepard | CorrectionKind::ConsistentShepard => {
+            match plan.fused_moments() {
+                true => with!(c::NoCorrection, true),
+                false => with!(c::NoCorrection, false),
+            }
         }
     })
 }
