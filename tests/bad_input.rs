@@ -10,6 +10,8 @@
 
 #[path = "common/mod.rs"]
 mod common;
+#[path = "bad_input/flow_refusals.rs"]
+mod flow_refusals;
 #[path = "bad_input/ic_file.rs"]
 mod ic_file;
 #[path = "bad_input/ic_refusals.rs"]

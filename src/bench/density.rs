@@ -45,6 +45,9 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<()> {
         cloud: None,
         relax_steps: None,
         positions: None,
+        pressure: None,
+        amplitude: None,
+        wavelength: None,
     };
     let (mut parts, mut sim_box) = generate(
         &ic,

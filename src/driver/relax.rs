@@ -189,6 +189,20 @@ pub fn relax_sedov_glass(plan: &RunPlan, comm: &Comm, init: InitialState) -> Res
     Ok(InitialState { parts, sim_box })
 }
 
+/// The vortex or the sound wave on a glass (`generator = "gresho"` or
+/// `"sound_wave"`, `positions = "glass"`): the `random` set relaxed as
+/// `relax_glass` does, then the flow put on it particle by particle
+/// (`problems::apply_flow`), the same on any number of ranks.
+pub fn relax_flow_glass(plan: &RunPlan, comm: &Comm, init: InitialState) -> Result<InitialState> {
+    let ic = &plan.loaded.scene.initial_conditions;
+    let sim_box = init.sim_box;
+    let glass = periodic_glass(plan, comm, init)?;
+    let u = vec![0.0; glass.len()];
+    let mut parts = fresh_set(glass, u);
+    crate::problems::apply_flow(ic, &mut parts, sim_box.size, plan.gamma());
+    Ok(InitialState { parts, sim_box })
+}
+
 /// Relaxes a polytropic star (`generator = "polytrope"`) into hydrostatic
 /// equilibrium: damped steps of the scene's gravity and SPH with P = K ρ^γ,
 /// so that the SPH density, not only the analytic one, balances gravity.

@@ -53,6 +53,9 @@ pub fn initial_particles(plan: &RunPlan, comm: &Comm) -> Result<InitialState> {
         (Generator::Sedov, _) if ic.positions == Some(Positions::Glass) => {
             init = super::relax::relax_sedov_glass(plan, comm, init)?
         }
+        (Generator::Gresho | Generator::SoundWave, _) if ic.positions == Some(Positions::Glass) => {
+            init = super::relax::relax_flow_glass(plan, comm, init)?
+        }
         (Generator::Polytrope, Some(steps)) => {
             let (k, gamma) = (crate::problems::polytrope_k(plan.units.g, 1.0), 2.0);
             init = super::relax::relax_star(plan, comm, init, k, gamma, steps)?;

@@ -26,7 +26,9 @@ impl IcParams {
             | Generator::Lattice
             | Generator::Halton
             | Generator::Glass
-            | Generator::Sedov => Some(self.density * volume()?),
+            | Generator::Sedov
+            | Generator::Gresho
+            | Generator::SoundWave => Some(self.density * volume()?),
         }
     }
 
@@ -159,6 +161,7 @@ impl IcParams {
                     "a glass is relaxed in a periodic box",
                 )?;
             }
+            Generator::Gresho | Generator::SoundWave => self.check_flow()?,
             Generator::BossBodenheimer => {
                 check_pair_count(self.n_particles.expect("checked above") as usize)?;
                 let bad = |key: &str, x: f64, what: &str| -> Result<()> {
@@ -202,6 +205,9 @@ impl IcParams {
             ("ambient_pressure", self.ambient_pressure.is_some()),
             ("relax_steps", self.relax_steps.is_some()),
             ("positions", self.positions.is_some()),
+            ("pressure", self.pressure.is_some()),
+            ("amplitude", self.amplitude.is_some()),
+            ("wavelength", self.wavelength.is_some()),
             ("cloud_mass_g", self.cloud_mass_g.is_some()),
             ("cloud_radius_cm", self.cloud_radius_cm.is_some()),
             (
@@ -219,17 +225,16 @@ impl IcParams {
                 | "cloud_radius_cm"
                 | "angular_velocity_rad_s"
                 | "perturbation_amplitude" => Generator::BossBodenheimer,
-                "relax_steps"
-                    if matches!(self.generator, Generator::Polytrope | Generator::Sedov) =>
-                {
-                    self.generator
-                }
+                "pressure" | "amplitude" | "wavelength" => Generator::SoundWave,
+                "relax_steps" | "positions" if self.generator.takes_positions() => self.generator,
+                "relax_steps" if self.generator == Generator::Polytrope => self.generator,
                 "relax_steps" => Generator::Glass,
                 _ => Generator::Sedov,
             };
             if set && self.generator != mine {
                 let also = match key {
-                    "relax_steps" => ", \"polytrope\" or \"sedov\"",
+                    "relax_steps" => ", \"polytrope\", \"sedov\", \"gresho\" or \"sound_wave\"",
+                    "positions" => ", \"gresho\" or \"sound_wave\"",
                     _ => "",
                 };
                 return Err(format!(
@@ -237,6 +242,79 @@ impl IcParams {
                     serde_plain(mine)
                 )
                 .into());
+            }
+        }
+        Ok(())
+    }
+}
+
+impl IcParams {
+    /// The checks of `gresho` and `sound_wave`: a periodic box, `positions`
+    /// and `relax_steps` as `sedov` takes them; Lx = Ly = 1 for the vortex;
+    /// a positive background, a linear amplitude |A| < 0.1 and a
+    /// wavelength that divides Lx for the wave.
+    fn check_flow(&self) -> Result<()> {
+        let g = serde_plain(self.generator);
+        let bad = |key: &str, what: String| -> Result<()> {
+            Err(format!("initial_conditions.{key} {what} (generator = \"{g}\")").into())
+        };
+        if !self.periodic() {
+            return bad(
+                "boundary",
+                "= \"open\": the flow needs boundary = \"periodic\" (the default)".into(),
+            );
+        }
+        if self.relax_steps.is_some() && self.positions != Some(Positions::Glass) {
+            return bad(
+                "relax_steps",
+                "is set: it relaxes a glass, only read with positions = \"glass\"".into(),
+            );
+        }
+        if self
+            .relax_steps
+            .is_some_and(|n| !(1..=100_000).contains(&n))
+        {
+            return bad(
+                "relax_steps",
+                format!(
+                    "= {}: must lie in [1, 100000]",
+                    self.relax_steps.unwrap_or(0)
+                ),
+            );
+        }
+        let e = self.box_size.unwrap_or_default().edges()?;
+        if self.generator == Generator::Gresho {
+            if e[0] != 1.0 || e[1] != 1.0 {
+                return bad(
+                    "box_size",
+                    format!(
+                        "= {e:?}: the vortex's profile is in units of the box, which needs \
+                         Lx = Ly = 1 (any Lz), e.g. [1.0, 1.0, {}]",
+                        e[2]
+                    ),
+                );
+            }
+            return Ok(());
+        }
+        if let Some(p) = self.pressure.filter(|p| !(p.is_finite() && *p > 0.0)) {
+            return bad("pressure", format!("= {p}: must be positive and finite"));
+        }
+        if let Some(a) = self.amplitude.filter(|a| !(a.abs() < 0.1)) {
+            return bad(
+                "amplitude",
+                format!("= {a}: a linear wave needs |A| < 0.1 (e.g. 1e-4)"),
+            );
+        }
+        if let Some(l) = self.wavelength {
+            let waves = e[0] / l;
+            if !(l.is_finite() && l > 0.0 && (waves - waves.round()).abs() < 1e-9) {
+                return bad(
+                    "wavelength",
+                    format!(
+                        "= {l}: must divide Lx = {} (Lx / λ a whole number, e.g. {})",
+                        e[0], e[0]
+                    ),
+                );
             }
         }
         Ok(())
@@ -418,5 +496,58 @@ mod tests {
             Some(3.0)
         );
         assert_eq!(m("generator = \"file\"\nfile = \"x.hdf5\""), None);
+    }
+
+    #[test]
+    fn flow_generators_keys_are_checked_and_their_own() {
+        let g = |extra: &str| {
+            ic(&format!(
+                "generator = \"gresho\"\nn_particles = 1024\nbox_size = [1.0, 1.0, 0.25]\n{extra}"
+            ))
+        };
+        let w = |extra: &str| {
+            ic(&format!(
+                "generator = \"sound_wave\"\nn_particles = 4000\n\
+                 box_size = [1.0, 0.25, 0.25]\n{extra}"
+            ))
+        };
+        g("").validate().unwrap();
+        g("positions = \"glass\"\nrelax_steps = 10")
+            .validate()
+            .unwrap();
+        w("").validate().unwrap();
+        w("pressure = 2.0\namplitude = -0.05\nwavelength = 0.25\npositions = \"glass\"")
+            .validate()
+            .unwrap();
+        for (p, wanted) in [
+            (g("boundary = \"open\""), "boundary = \"open\""),
+            (w("boundary = \"open\""), "boundary = \"open\""),
+            (
+                ic("generator = \"gresho\"\nn_particles = 8\nbox_size = [2.0, 2.0, 1.0]"),
+                "initial_conditions.box_size = [2.0, 2.0, 1.0]",
+            ),
+            (g("relax_steps = 5"), "only read with positions = \"glass\""),
+            (
+                g("positions = \"glass\"\nrelax_steps = 0"),
+                "relax_steps = 0: must lie",
+            ),
+            (w("amplitude = 0.1"), "initial_conditions.amplitude = 0.1"),
+            (w("amplitude = nan"), "initial_conditions.amplitude = NaN"),
+            (w("pressure = 0.0"), "initial_conditions.pressure = 0"),
+            (w("wavelength = 0.3"), "initial_conditions.wavelength = 0.3"),
+            (w("wavelength = 2.0"), "must divide Lx = 1"),
+            (
+                g("amplitude = 1e-4"),
+                "amplitude is only read with generator = \"sound_wave\"",
+            ),
+            (
+                ic("generator = \"lattice\"\nn_particles = 8\npressure = 1.0"),
+                "pressure is only read with generator = \"sound_wave\"",
+            ),
+        ] {
+            refused(p, wanted);
+        }
+        let units = crate::units::UnitsParams::default().resolve().unwrap();
+        assert_eq!(w("density = 2.0").total_mass(&units), Some(0.125));
     }
 }

@@ -8,12 +8,15 @@
 //! of Boss & Bodenheimer (1979) from a point-symmetric fcc ball
 //! (`symmetric_sphere`), its m = 2 perturbation in the particle masses.
 //! IDs are 1 … N.
-//! `shock_tube` and `sedov` set up the hydrodynamics tests. `file` reads a
+//! `shock_tube` and `sedov` set up the hydrodynamics tests, `gresho` (the
+//! Gresho–Chan vortex) and `sound_wave` (a linear sound wave) the
+//! convergence study's smooth flows. `file` reads a
 //! snapshot-layout HDF5 file instead (see `io::ic`).
 
 mod boss_bodenheimer;
 mod check;
 mod evrard;
+mod gresho;
 mod halton;
 mod lattice;
 mod params;
@@ -23,6 +26,7 @@ mod random;
 mod rng;
 mod sedov;
 mod shock_tube;
+mod sound_wave;
 mod sphere;
 mod symmetric_sphere;
 
@@ -31,6 +35,7 @@ pub use boss_bodenheimer::{
     BB_MASS_G, BB_RADIUS_CM,
 };
 pub use evrard::{evrard, evrard_density, evrard_mass_fraction};
+pub use gresho::{apply_gresho, gresho_pressure, gresho_velocity, gresho_velocity_at};
 pub use halton::{halton_positions, radical_inverse};
 pub use lattice::lattice_positions;
 pub use params::{BoundaryKind, BoxSize, Generator, IcParams, Positions, TubeState};
@@ -43,6 +48,7 @@ pub use random::random_positions;
 pub use rng::Rng;
 pub use sedov::{apply_blast, blast_weights, blast_weights_of, deposit_blast};
 pub use shock_tube::shock_tube;
+pub use sound_wave::{sound_wave_state, SoundWave, SOUND_WAVE_AMPLITUDE, SOUND_WAVE_PRESSURE};
 pub use sphere::{lattice_sphere, stretched_sphere};
 pub use symmetric_sphere::symmetric_lattice_sphere;
 
@@ -129,10 +135,10 @@ pub fn generate(ic: &IcParams, n: u64, gas: &GasContext) -> Result<(Particles, S
         Generator::Random | Generator::Glass => random_positions(n as usize, size, ic.seed),
         Generator::Lattice => lattice_positions(n, size)?,
         Generator::Halton => halton_positions(n as usize, size, ic.seed),
-        Generator::Sedov if ic.positions == Some(Positions::Glass) => {
+        g if g.takes_positions() && ic.positions == Some(Positions::Glass) => {
             random_positions(n as usize, size, ic.seed)
         }
-        Generator::Sedov => lattice_positions(n, size)?,
+        Generator::Sedov | Generator::Gresho | Generator::SoundWave => lattice_positions(n, size)?,
         Generator::ShockTube => {
             let (l, r) = (ic.left.expect("validated"), ic.right.expect("validated"));
             return Ok((shock_tube(n, size, &l, &r, gas.gamma)?, sim_box));
@@ -152,6 +158,13 @@ pub fn generate(ic: &IcParams, n: u64, gas: &GasContext) -> Result<(Particles, S
         vec![mass; n],
         vec![ic.internal_energy; n],
     );
+    if matches!(ic.generator, Generator::Gresho | Generator::SoundWave) {
+        // On a glass, the flow goes on once it is relaxed (`driver::setup`).
+        if ic.positions != Some(Positions::Glass) {
+            apply_flow(ic, &mut parts, size, gas.gamma);
+        }
+        return Ok((parts, sim_box));
+    }
     if ic.generator == Generator::Sedov {
         let p0 = ic.ambient_pressure.expect("validated");
         parts.u.fill(p0 / ((gas.gamma - 1.0) * ic.density));
@@ -170,6 +183,16 @@ pub fn generate(ic: &IcParams, n: u64, gas: &GasContext) -> Result<(Particles, S
         }
     }
     Ok((parts, sim_box))
+}
+
+/// Puts the flow of `gresho` or `sound_wave` on the unperturbed
+/// particles `p` in the box `size` (the others are left as they are).
+pub fn apply_flow(ic: &IcParams, p: &mut Particles, size: Vec3, gamma: f64) {
+    match ic.generator {
+        Generator::Gresho => apply_gresho(p, gamma),
+        Generator::SoundWave => SoundWave::of(ic, gamma).apply(p, size),
+        _ => {}
+    }
 }
 
 #[cfg(test)]
@@ -249,5 +272,83 @@ mod tests {
         assert!(p.pos.iter().all(|x| crate::math::norm(*x) < 3.0));
         assert!(p.vel.iter().all(|v| v.iter().all(|&c| c == 0.0)));
         assert!(p.u.iter().all(|&u| u == -1.0));
+    }
+
+    #[test]
+    fn gresho_lattice_has_the_profiles_and_the_mass() {
+        let ic: IcParams = toml::from_str(
+            "generator = \"gresho\"\nn_particles = 4096\nbox_size = [1.0, 1.0, 0.125]\n\
+             density = 2.0",
+        )
+        .unwrap();
+        ic.validate().unwrap();
+        let g = GasContext {
+            gamma: 5.0 / 3.0,
+            ..gas()
+        };
+        let (p, b) = generate(&ic, 4096, &g).unwrap();
+        assert!(b.periodic && p.len() == 4096);
+        // ρ V = 2 · 0.125, exactly: m = 2⁻¹⁴.
+        assert_eq!(p.mass.iter().sum::<f64>(), 0.25);
+        let mut inside = 0;
+        for i in 0..p.len() {
+            let (dx, dy) = (p.pos[i][0] - 0.5, p.pos[i][1] - 0.5);
+            let r = dx.hypot(dy);
+            // v_φ = (x̂ × v)_z / r, v_r = 0, v_z = 0; P = (γ − 1) u ρ0 / ρ0.
+            let (vr, vphi) = (
+                (dx * p.vel[i][0] + dy * p.vel[i][1]) / r,
+                (dx * p.vel[i][1] - dy * p.vel[i][0]) / r,
+            );
+            let v_exact = if r < 0.2 {
+                5.0 * r
+            } else if r < 0.4 {
+                2.0 - 5.0 * r
+            } else {
+                0.0
+            };
+            assert!((vphi - v_exact).abs() < 1e-15 && vr.abs() < 1e-15 && p.vel[i][2] == 0.0);
+            let p_exact = if r < 0.2 {
+                5.0 + 12.5 * r * r
+            } else if r < 0.4 {
+                9.0 + 12.5 * r * r - 20.0 * r + 4.0 * (5.0 * r).ln()
+            } else {
+                3.0 + 4.0 * 2.0f64.ln()
+            };
+            assert!((p.u[i] * (2.0 / 3.0) - p_exact).abs() < 1e-14);
+            inside += usize::from(r < 0.4);
+        }
+        // π 0.4² of the 32 × 32 cross-section: ≈ 515 columns of 4.
+        assert!((2000..2120).contains(&inside), "{inside}");
+    }
+
+    #[test]
+    fn sound_wave_lattice_has_the_wave_and_the_mass() {
+        let ic: IcParams = toml::from_str(
+            "generator = \"sound_wave\"\nn_particles = 4000\nbox_size = [1.0, 0.25, 0.25]\n\
+             amplitude = 1e-3\nwavelength = 0.5",
+        )
+        .unwrap();
+        ic.validate().unwrap();
+        let g = GasContext {
+            gamma: 5.0 / 3.0,
+            ..gas()
+        };
+        let (p, _) = generate(&ic, 4000, &g).unwrap();
+        let total = p.mass.iter().sum::<f64>();
+        // Rounding of 4000 terms: measured Σ − 0.0625 = −5.1e-15.
+        assert!((total - 0.0625).abs() < 1.5e-14, "{}", total - 0.0625);
+        let (a, k, u0) = (1e-3, 4.0 * std::f64::consts::PI, 0.6 / (2.0 / 3.0));
+        for i in 0..p.len() {
+            let x = p.pos[i][0];
+            assert!((0.0..1.0).contains(&x));
+            let s = (k * x).sin();
+            // c = sqrt(5/3 · 0.6) = 1.
+            assert!((p.vel[i][0] - a * s).abs() < 1e-17);
+            assert!(p.vel[i][1] == 0.0 && p.vel[i][2] == 0.0);
+            assert!((p.u[i] - u0 * (1.0 + (2.0 / 3.0) * a * s)).abs() < 1e-14);
+            // The lattice plane x0 = (j + 1/2)/40 moved by (A/k) cos(k x0).
+            let x0 = ((x * 40.0).floor() + 0.5) / 40.0;
+            assert!((x - x0 - a / k * (k * x0).cos()).abs() < 1e-15);
+        }
     }
 }

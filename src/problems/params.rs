@@ -49,6 +49,16 @@ pub enum Generator {
     /// (x, −x) pairs, so `n_particles` must be even. See
     /// `problems::boss_bodenheimer`.
     BossBodenheimer,
+    /// The Gresho–Chan (1990) vortex of Springel (2010, §8.4) in a
+    /// periodic box with Lx = Ly = 1 (any Lz), on a cubic lattice (or,
+    /// with `positions = "glass"`, a glass) of density `density`; u from
+    /// the pressure profile and γ. See `problems::gresho`.
+    Gresho,
+    /// A linear sound wave along x in a periodic box: a cubic lattice (or a
+    /// glass) of density `density` and pressure `pressure` (default 0.6),
+    /// displaced so that δρ/ρ = `amplitude` sin(2π x / `wavelength`),
+    /// travelling towards +x. See `problems::sound_wave`.
+    SoundWave,
 }
 
 impl Generator {
@@ -65,7 +75,7 @@ impl Generator {
     }
 }
 
-/// Where the `sedov` generator puts its particles before the blast.
+/// Where the `sedov`, `gresho` and `sound_wave` generators put its particles before the blast.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum Positions {
@@ -138,7 +148,8 @@ impl BoxSize {
 #[serde(deny_unknown_fields)]
 pub struct IcParams {
     /// "random", "lattice", "halton", "glass", "plummer", "evrard",
-    /// "polytrope", "boss_bodenheimer", "shock_tube", "sedov" or "file".
+    /// "polytrope", "boss_bodenheimer", "shock_tube", "sedov", "gresho",
+    /// "sound_wave" or "file".
     pub generator: Generator,
     /// Number of particles (generators: required; file ICs: if given, must
     /// match the file).
@@ -172,7 +183,8 @@ pub struct IcParams {
     #[serde(default = "default_density")]
     pub density: f64,
     /// Specific internal energy of generated particles (default 0). Not read
-    /// by `polytrope`, `shock_tube` and `sedov`, which set u themselves.
+    /// by `polytrope`, `shock_tube`, `sedov`, `gresho` and `sound_wave`,
+    /// which set u themselves.
     #[serde(default)]
     pub internal_energy: f64,
     /// `shock_tube`: the state on the left half.
@@ -181,13 +193,14 @@ pub struct IcParams {
     /// `shock_tube`: the state on the right half.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub right: Option<TubeState>,
-    /// `glass` and `sedov` with `positions = "glass"`: relaxation steps
+    /// `glass`, and `sedov`, `gresho` and `sound_wave` with `positions =
+    /// "glass"`: relaxation steps
     /// (default 120); `polytrope`: damped steps into hydrostatic
     /// equilibrium (default none: the analytic profile).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub relax_steps: Option<u64>,
-    /// `sedov`: "lattice" (default) or "glass", the positions before the
-    /// blast is deposited.
+    /// `sedov`, `gresho`, `sound_wave`: "lattice" (default) or "glass", the
+    /// positions before the blast, the vortex or the wave is put on them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub positions: Option<Positions>,
     /// `sedov`: the blast energy (code units).
@@ -196,6 +209,17 @@ pub struct IcParams {
     /// `sedov`: the pressure of the ambient gas (code units).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ambient_pressure: Option<f64>,
+    /// `sound_wave`: the background pressure P0 (default 0.6: c = 1 for
+    /// ρ0 = 1 and γ = 5/3).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pressure: Option<f64>,
+    /// `sound_wave`: the relative density amplitude A (default 1e-4;
+    /// |A| < 0.1, a linear wave).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub amplitude: Option<f64>,
+    /// `sound_wave`: the wavelength λ (default Lx; must divide Lx).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wavelength: Option<f64>,
     /// `boss_bodenheimer`: the cloud mass in g (default 1.989e33, 1 M_sun).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cloud_mass_g: Option<f64>,
@@ -239,6 +263,15 @@ impl IcParams {
 }
 
 impl Generator {
+    /// A generator that takes `positions` (`sedov`, `gresho`,
+    /// `sound_wave`).
+    pub fn takes_positions(self) -> bool {
+        matches!(
+            self,
+            Generator::Sedov | Generator::Gresho | Generator::SoundWave
+        )
+    }
+
     /// The name in scene files.
     pub fn name(self) -> &'static str {
         serde_plain(self)
@@ -258,6 +291,8 @@ pub(super) fn serde_plain(g: Generator) -> &'static str {
         Generator::Evrard => "evrard",
         Generator::Polytrope => "polytrope",
         Generator::BossBodenheimer => "boss_bodenheimer",
+        Generator::Gresho => "gresho",
+        Generator::SoundWave => "sound_wave",
     }
 }
 
