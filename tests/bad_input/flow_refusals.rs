@@ -4,12 +4,12 @@
 
 use super::support::*;
 
-/// A Gresho scene (16 × 16 × 4 in [1, 1, 0.25]) with `extra` keys in
+/// A Gresho scene (16 × 16 × 8 in [1, 1, 0.5]) with `extra` keys in
 /// `[initial_conditions]`.
 fn gresho(extra: &str) -> String {
     format!(
         "[scene]\nname = \"g\"\n\n[initial_conditions]\ngenerator = \"gresho\"\n\
-         n_particles = 1024\nbox_size = [1.0, 1.0, 0.25]\n{extra}\n\n[sph.neighbours]\nn = 32\n\n\
+         n_particles = 2048\nbox_size = [1.0, 1.0, 0.5]\n{extra}\n\n[sph.neighbours]\nn = 64\n\n\
          [hydro]\n\n[eos]\nkind = \"ideal\"\ngamma = 1.6666666666666667\n\n[time]\nend = 0.0\n"
     )
 }
@@ -18,7 +18,7 @@ fn gresho(extra: &str) -> String {
 fn wave(extra: &str) -> String {
     format!(
         "[scene]\nname = \"w\"\n\n[initial_conditions]\ngenerator = \"sound_wave\"\n\
-         n_particles = 4000\nbox_size = [1.0, 0.25, 0.25]\n{extra}\n\n[sph.neighbours]\nn = 32\n\n\
+         n_particles = 4000\nbox_size = [1.0, 0.25, 0.25]\n{extra}\n\n[sph.neighbours]\nn = 64\n\n\
          [hydro]\n\n[eos]\nkind = \"ideal\"\ngamma = 1.6666666666666667\n\n[viscosity]\n\
          alpha = 0.0\nalpha_min = 0.0\n\n[time]\nend = 0.0\n"
     )
@@ -60,7 +60,7 @@ fn open_boundaries_refused() {
 
 #[test]
 fn gresho_box_other_than_unit_cross_section_refused() {
-    let text = gresho("").replace("[1.0, 1.0, 0.25]", "[2.0, 2.0, 0.5]");
+    let text = gresho("").replace("[1.0, 1.0, 0.5]", "[2.0, 2.0, 0.5]");
     let line = refused_scene("g_box", &text);
     assert_names(
         &line,
@@ -73,7 +73,7 @@ fn gresho_box_other_than_unit_cross_section_refused() {
 
 #[test]
 fn gresho_lattice_count_refused_with_the_nearest() {
-    let text = gresho("").replace("n_particles = 1024", "n_particles = 1000");
+    let text = gresho("").replace("n_particles = 2048", "n_particles = 2000");
     let line = refused_scene("g_count", &text);
     assert_names(&line, &["initial_conditions.n_particles", "nearest such N"]);
 }
