@@ -299,7 +299,7 @@ impl IcParams {
         if let Some(p) = self.pressure.filter(|p| !(p.is_finite() && *p > 0.0)) {
             return bad("pressure", format!("= {p}: must be positive and finite"));
         }
-        if let Some(a) = self.amplitude.filter(|a| !(a.abs() < 0.1)) {
+        if let Some(a) = self.amplitude.filter(|a| a.is_nan() || a.abs() >= 0.1) {
             return bad(
                 "amplitude",
                 format!("= {a}: a linear wave needs |A| < 0.1 (e.g. 1e-4)"),
