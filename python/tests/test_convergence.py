@@ -22,6 +22,9 @@ from consph.studies.convergence import cases, fits, measure
 #: Seconds before a quick-study run counts as hung.
 RUN_TIMEOUT = 300
 
+# About a minute of runs: the full tier's (scripts/test), not --fast.
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def quick(binary, tmp_path_factory):
