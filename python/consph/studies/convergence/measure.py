@@ -67,6 +67,6 @@ def run_case(out: Path, problem: Problem, series: Series, n_particles: int,
             "err_l1": errors["err_l1"], "err_secondary": errors["err_secondary"],
             "damping_rate": errors.get("damping_rate"),
             "sigma_m0": float(np.mean([r["m0_std"] for r in rows])),
-            "seconds": seconds, "updates": ct.particle_updates(rows),
-            "pair_interactions": float(sum(r["pair_interactions"] for r in rows)),
+            "seconds": seconds, "updates": int(ct.particle_updates(rows)),
+            "pair_interactions": int(sum(r["pair_interactions"] for r in rows)),
             "h_mean": errors["h"], "steps": int(rows[-1]["step"])}
