@@ -86,7 +86,7 @@ def test_consistent_shepard_lowers_sigma_m0_a_hundredfold_on_a_glass(glass, tmp_
     shep = interpolate(on_glass(glass), "shepard", 64, tmp_path)["linear"]
     cons = interpolate(on_glass(glass), "consistent_shepard", 64, tmp_path)["linear"]
     ratio = plain["sigma_m0"] / cons["sigma_m0"]
-    # Within the default cap (30 power steps); the figures go to the note.
+    # Within the default cap (30 products); the figures go to the note.
     assert cons["shepard_iterations"] <= 30
     assert ratio >= 100, (plain["sigma_m0"], shep["sigma_m0"], cons["sigma_m0"],
                           cons["shepard_iterations"])

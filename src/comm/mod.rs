@@ -10,6 +10,7 @@ use mpi::collective::SystemOperation;
 use mpi::topology::{Communicator, SimpleCommunicator};
 use mpi::traits::*;
 
+mod exact;
 mod exchange;
 
 /// The MPI world of this run.

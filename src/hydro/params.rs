@@ -36,7 +36,8 @@ pub struct SphParams {
     /// MSPH's 10×10 system).
     #[serde(default)]
     pub correction_max_condition: Option<f64>,
-    /// Cap on the power steps of consistent Shepard (default 30).
+    /// Cap on the products (Lanczos or power steps) of consistent Shepard
+    /// (default 30).
     #[serde(default = "default_shepard_iterations")]
     pub shepard_iterations: u32,
     /// Convergence test of consistent Shepard: max |r_a / λ − 1| of the

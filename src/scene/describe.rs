@@ -115,7 +115,7 @@ impl RunPlan {
                 c.max_condition,
                 match c.kind {
                     CorrectionKind::ConsistentShepard => format!(
-                        "; ≤ {} power steps to max |r/λ − 1| ≤ {:e}",
+                        "; ≤ {} products (Lanczos; power on partial steps) to max |r/λ − 1| ≤ {:e}",
                         c.shepard_iterations, c.shepard_tolerance
                     ),
                     _ => String::new(),

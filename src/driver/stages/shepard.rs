@@ -8,11 +8,13 @@
 use super::Stage;
 use crate::diagnostics::StageId;
 use crate::driver::{Ctx, State};
+use crate::hydro::correction::consistent_shepard::{lanczos, power, Problem, Space};
 use crate::hydro::correction::{kernel_sums, CorrectionKind};
 use crate::kernel::Kernel;
-use crate::particles::Particles;
+use crate::neighbours::NeighbourTree;
 use crate::scene::RunPlan;
 use crate::space::Boundary;
+use crate::space::Group;
 use crate::Result;
 use std::marker::PhantomData;
 
@@ -52,51 +54,14 @@ pub fn shepard_factors<K: Kernel, B: Boundary>(cx: &Ctx<'_, B>, st: &mut State) 
     let (mut s, mut pairs) = kernel_sums::<K, B>(&cx.bnd, p, &v0, &groups, &active, &tree);
     let mut steps = 0;
     if c.kind == CorrectionKind::ConsistentShepard {
-        // The scale of S is free (the problem is homogeneous): it is held
-        // at the mass-weighted mean of the plain factor S⁽¹⁾ over the
-        // active particles, so that the density keeps the plain Shepard
-        // scale whichever particles are active.
-        let mass_mean = |x: &[f64], p: &Particles| {
-            let (mut num, mut den) = (0.0, 0.0);
-            for i in own.clone().filter(|&i| active[i]) {
-                num += p.mass[i] * x[i];
-                den += p.mass[i];
-            }
-            cx.comm.sum_f64(num) / cx.comm.sum_f64(den).max(f64::MIN_POSITIVE)
-        };
-        let anchor = mass_mean(&s, &st.parts);
-        // Ghosts need their S for the volumes V⁰ S.
-        let mut vol = v0.clone();
-        loop {
-            for i in 0..vol.len() {
-                if active[i] {
-                    vol[i] = v0[i] * s[i];
-                }
-            }
-            st.halo.refresh(cx.comm, &mut [&mut vol]);
-            let p = &st.parts;
-            let (m, n) = kernel_sums::<K, B>(&cx.bnd, p, &vol, &groups, &active, &tree);
-            pairs += n;
-            steps += 1;
-            // r = M/S, the corrected partition of unity; λ its mean.
-            let r: Vec<f64> = (0..m.len())
-                .map(|i| if active[i] { m[i] / s[i] } else { 0.0 })
-                .collect();
-            let lambda = mass_mean(&r, p);
-            let worst = own
-                .clone()
-                .filter(|&i| active[i])
-                .map(|i| (r[i] / lambda - 1.0).abs())
-                .fold(0.0, f64::max);
-            let worst = cx.comm.max_f64(worst);
-            if worst <= c.shepard_tolerance || steps >= c.shepard_iterations {
-                break;
-            }
-            let scale = anchor / mass_mean(&m, p);
-            for i in own.clone().filter(|&i| active[i]) {
-                s[i] = m[i] * scale;
-            }
+        let (s_cons, n_steps, n_pairs) =
+            consistent::<K, B>(cx, st, &v0, &s, &active, &groups, &tree);
+        let idx: Vec<usize> = own.clone().filter(|&i| active[i]).collect();
+        for (k, &i) in idx.iter().enumerate() {
+            s[i] = s_cons[k];
         }
+        steps = n_steps;
+        pairs += n_pairs;
     }
     let p = &mut st.parts;
     for i in own {
@@ -126,4 +91,101 @@ pub fn shepard_m0(st: &mut State) {
             st.parts.m0[i] /= s;
         }
     }
+}
+
+/// The rank's own active particles (indices `idx`) as the space of the
+/// consistent Shepard iteration: a product is one kernel sum with the
+/// volumes V⁰ x (inactive particles and ghosts keep theirs; ghosts are
+/// refreshed from their owners).
+struct Particles<'s, 'c, K, B> {
+    cx: &'s Ctx<'c, B>,
+    st: &'s mut State,
+    idx: &'s [usize],
+    v0: &'s [f64],
+    vol: Vec<f64>,
+    active: &'s [bool],
+    groups: &'s [Group],
+    tree: &'s NeighbourTree,
+    pairs: u64,
+    kernel: PhantomData<K>,
+}
+
+impl<K: Kernel, B: Boundary> Space for Particles<'_, '_, K, B> {
+    fn apply(&mut self, x: &[f64]) -> Vec<f64> {
+        for (k, &i) in self.idx.iter().enumerate() {
+            self.vol[i] = self.v0[i] * x[k];
+        }
+        self.st.halo.refresh(self.cx.comm, &mut [&mut self.vol]);
+        let p = &self.st.parts;
+        let (m, n) = kernel_sums::<K, B>(
+            &self.cx.bnd,
+            p,
+            &self.vol,
+            self.groups,
+            self.active,
+            self.tree,
+        );
+        self.pairs += n;
+        self.idx.iter().map(|&i| m[i]).collect()
+    }
+
+    fn sums(&self, terms: &[Vec<f64>]) -> Vec<f64> {
+        self.cx.comm.exact_sums(terms)
+    }
+
+    fn max(&self, x: f64) -> f64 {
+        self.cx.comm.max_f64(x)
+    }
+}
+
+/// The consistent factors of the own active particles (in store order)
+/// from the plain ones `s1`, the products and the kernel evaluations:
+/// Lanczos when every particle of every rank is active (A linear), else
+/// the normalised power method (the inactive neighbours make A affine).
+/// The scale of S is free (the problem is homogeneous): it is held at the
+/// mass-weighted mean of the plain factor over the active particles, so
+/// that the density keeps the plain Shepard scale.
+fn consistent<K: Kernel, B: Boundary>(
+    cx: &Ctx<'_, B>,
+    st: &mut State,
+    v0: &[f64],
+    s1: &[f64],
+    active: &[bool],
+    groups: &[Group],
+    tree: &NeighbourTree,
+) -> (Vec<f64>, u32, u64) {
+    let c = cx.plan.loaded.scene.sph.correction();
+    let own = st.halo.local.clone();
+    let idx: Vec<usize> = own.clone().filter(|&i| active[i]).collect();
+    let inactive = cx.comm.sum_u64((own.len() - idx.len()) as u64);
+    let volume: Vec<f64> = idx.iter().map(|&i| v0[i]).collect();
+    let mass: Vec<f64> = idx.iter().map(|&i| st.parts.mass[i]).collect();
+    let start: Vec<f64> = idx.iter().map(|&i| s1[i]).collect();
+    let pb = Problem {
+        volume: &volume,
+        mass: &mass,
+        cap: c.shepard_iterations,
+        tolerance: c.shepard_tolerance,
+    };
+    let mut sp = Particles::<K, B> {
+        cx,
+        st,
+        idx: &idx,
+        v0,
+        vol: v0.to_vec(),
+        active,
+        groups,
+        tree,
+        pairs: 0,
+        kernel: PhantomData,
+    };
+    let (s, steps) = match inactive {
+        0 => lanczos(&mut sp, &pb, &start),
+        _ => power(&mut sp, &pb, &start),
+    };
+    let num: Vec<f64> = mass.iter().zip(&s).map(|(m, x)| m * x).collect();
+    let anchor: Vec<f64> = mass.iter().zip(&start).map(|(m, x)| m * x).collect();
+    let sums = sp.sums(&[num, anchor]);
+    let scale = sums[1] / sums[0];
+    (s.iter().map(|x| x * scale).collect(), steps, sp.pairs)
 }

@@ -99,7 +99,7 @@ pub struct CorrectionParams {
     pub kind: CorrectionKind,
     /// Fallback bound on κ₁.
     pub max_condition: f64,
-    /// Cap on the power steps of consistent Shepard.
+    /// Cap on the products (Lanczos or power steps) of consistent Shepard.
     pub shepard_iterations: u32,
     /// Convergence test of consistent Shepard: max |r_a/λ − 1|.
     pub shepard_tolerance: f64,

@@ -42,7 +42,7 @@ THREADS = 2
 #: Kernel and correction of the resolution sweep; n at its smallest N.
 RESOLUTION_KERNEL = "wendland_c4"
 RESOLUTION_N = 64
-#: The power-step cap of consistent Shepard (`sph.shepard_iterations` default).
+#: The product cap of consistent Shepard (`sph.shepard_iterations` default).
 SHEPARD_ITERATION_CAP = 30
 
 #: The full-size study.
@@ -380,8 +380,8 @@ def _case_notes(case: dict) -> list[str]:
                          "plain kernel gradient) on the glass")
         iterations = number(rows[0].get("shepard_iterations"))
         if iterations is not None and iterations >= SHEPARD_ITERATION_CAP:
-            notes.append(f"{name}: consistent Shepard used {int(iterations)} power "
-                         f"steps (the default cap is {SHEPARD_ITERATION_CAP}): "
+            notes.append(f"{name}: consistent Shepard used {int(iterations)} "
+                         f"products (the default cap is {SHEPARD_ITERATION_CAP}): "
                          "possibly not converged to sph.shepard_tolerance")
     return notes
 

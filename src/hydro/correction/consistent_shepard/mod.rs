@@ -7,28 +7,69 @@
 //!
 //!   S_a = Σ_b V⁰_b S_b W_ab,   ρ̃_a = ρ_a / S_a,
 //!
-//! an eigenproblem S = D W S with D = diag(V⁰), which the paper solves by
-//! the power method. Here (`driver::shepard_stage`):
+//! an eigenproblem λ S = W D S with D = diag(V⁰) (λ = 1 at exact
+//! consistency), which the paper solves by the power method. Here
+//! (`driver::stages::shepard`, the iterations in [`lanczos`]):
 //!
 //! 1. S⁽¹⁾ = M0 with the summation volumes V⁰ = m/ρ (plain Shepard);
-//! 2. M⁽ᵏ⁾_a = Σ_b V⁰_b S⁽ᵏ⁾_b W_ab, the corrected partition of unity
-//!    r_a = M⁽ᵏ⁾_a / S⁽ᵏ⁾_a and its mass-weighted mean λ over the particles;
+//! 2. the Krylov space of A = W D from S⁽¹⁾, one product A x =
+//!    Σ_b V⁰_b x_b W_ab (one kernel sum over the neighbours) per step,
+//!    orthonormalised in the volume inner product ⟨x, y⟩ = Σ_a V⁰_a x_a y_a
+//!    (Lanczos 1950; Saad, Numerical Methods for Large Eigenvalue Problems,
+//!    2nd ed. 2011, §6.3–6.6, with full reorthogonalisation), and the Ritz
+//!    vector S⁽ᵏ⁾ of the dominant eigenvalue of the small Hessenberg
+//!    matrix H_k, with its image A S⁽ᵏ⁾ from the Arnoldi relation (no extra
+//!    pass): the corrected partition of unity r_a = (A S⁽ᵏ⁾)_a / S⁽ᵏ⁾_a and
+//!    its mass-weighted mean λ over the particles;
 //! 3. converged when max_a |r_a / λ − 1| ≤ `sph.shepard_tolerance`
 //!    (default 1e-6), or stop after `sph.shepard_iterations` (default 30)
-//!    power steps; else S⁽ᵏ⁺¹⁾ = c M⁽ᵏ⁾, with c such that the mass-weighted
-//!    mean of S stays that of S⁽¹⁾, and repeat.
+//!    products; S is then scaled so that its mass-weighted mean is that of
+//!    S⁽¹⁾.
 //!
 //! The normalisation keeps the density at the plain Shepard scale (the
 //! eigenproblem fixes S only up to a constant); the partition of unity of
 //! the corrected kernel W/S with the corrected volumes is r_a, which
 //! converges to the constant λ: its scatter σ(M0) is what the iteration
-//! drives down. High-frequency noise of the volumes dies in one step (the
-//! kernel is a low-pass filter); smooth modes decay only as the ratio of
-//! the first eigenvalues, so σ(M0) falls roughly as 1/k: on a glass at
-//! n = 64, 30 steps lower it ~400-fold. Each step is one kernel sum over
-//! the neighbours: the scheme costs its iterations. Repeated steps smooth
-//! the density over ~√k H, which also smears shocks and contacts (the Sod
-//! L1 error grows; see docs/corrections.md).
+//! drives down. High-frequency noise of the volumes dies in one product
+//! (the kernel is a low-pass filter); the smooth modes have eigenvalues
+//! just below λ₁, a gap δ that closes with the box's longest wavelength,
+//! so the power method's error falls as (1 − δ)ᵏ, in practice about as
+//! 1/k, while Krylov's falls as a Chebyshev polynomial on the unwanted
+//! spectrum, (1 − √(2δ))ᵏ (Saad §6.6, the Kaniel–Paige–Saad bounds). The gather kernel
+//! W(r_ab, H_a) is not exactly symmetric, so the basis is orthogonalised
+//! against every earlier vector (Arnoldi, with Gram–Schmidt twice) and
+//! the Ritz pair is that of the Hessenberg H_k itself (Rayleigh quotient
+//! iteration from the pair of its symmetric part, [`ritz`]); the Ritz
+//! pair of the symmetric part alone converges to the wrong vector
+//! (measured: σ(M0) 7e-4 at n = 64, a hundred times worse than power).
+//!
+//! Measured on the 4096-particle glass (Wendland C4; σ(M0) uncorrected
+//! 3.06e-3, 1.04e-3, 5.59e-4 at n = 64, 128, 256), products to reach 1 %
+//! of the uncorrected σ(M0), and the ratio at the default stop:
+//!
+//! | n   | power: to 1 % | power: ratio at 30 | Lanczos: to 1 % | Lanczos: stop (tol 1e-6) |
+//! |-----|---------------|--------------------|-----------------|--------------------------|
+//! | 64  | 11            | 408×               | 6               | 21 products, 18100×      |
+//! | 128 | 20            | 208×               | 8               | 17 products, 6670×       |
+//! | 256 | 23            | 196×               | 8               | 13 products, 2500×       |
+//!
+//! Global sums (dot products, means) are fixed-point sums
+//! ([`crate::comm::Comm::exact_sums`]), and the small eigenproblem is
+//! solved in the same arithmetic on every rank: the factors have the same
+//! bits on any number of ranks.
+//!
+//! When some particles are inactive (individual time steps), their
+//! volumes enter every product as constants: A is affine, not linear, and
+//! the Krylov space does not apply. That step uses the normalised power
+//! method of the paper, S⁽ᵏ⁺¹⁾ = c A S⁽ᵏ⁾ ([`power`]), with the same stop.
+//! Each product is one kernel sum; repeated smoothing also smears shocks
+//! and contacts (the Sod L1 error grows; see docs/corrections.md).
+
+mod jacobi;
+mod lanczos;
+mod ritz;
+
+pub use lanczos::{lanczos, power, Problem, Space, MAX_BASIS};
 
 use super::{
     plain_gradient, shepard_interpolant, Correction, CorrectionKind, Interpolant, Neighbourhood,
