@@ -53,6 +53,10 @@
 //! | 128 | 20            | 208×               | 8               | 17 products, 6670×       |
 //! | 256 | 23            | 196×               | 8               | 13 products, 2500×       |
 //!
+//! On the 16384-particle glass: power reaches 1 % in 22 products at n = 64
+//! and not within 30 at n = 128, 256 (117×, 31×, 14.5× at 30); Lanczos in 12,
+//! 16, 14 products, and 13600×, 5060×, 2530× at its stop (30, 25, 20).
+//!
 //! Global sums (dot products, means) are fixed-point sums
 //! ([`crate::comm::Comm::exact_sums`]), and the small eigenproblem is
 //! solved in the same arithmetic on every rank: the factors have the same
