@@ -187,10 +187,12 @@ mod tests {
     use std::f64::consts::PI;
 
     /// One rank: a periodic ring of particles, jittered, with a Gaussian
-    /// kernel of fixed width (W_ab = W_ba, positive definite).
+    /// kernel of fixed width (W_ab = W_ba, positive definite), masses 1/n
+    /// and the summation volumes, whose eigenvector is known: S = ρ.
     struct Ring {
         x: Vec<f64>,
         volume: Vec<f64>,
+        rho: Vec<f64>,
         width: f64,
         passes: u32,
     }
@@ -201,13 +203,19 @@ mod tests {
             let x: Vec<f64> = (0..n)
                 .map(|i| (i as f64 + 0.3 * ((i as f64 * 0.618_034).fract() - 0.5)) / n as f64)
                 .collect();
-            let volume = vec![1.0 / n as f64; n];
-            Ring {
+            let mut ring = Ring {
                 x,
-                volume,
+                volume: vec![0.0; n],
+                rho: vec![0.0; n],
                 width,
                 passes: 0,
-            }
+            };
+            // Masses 1/n, the summation density and V⁰ = m/ρ.
+            ring.rho = (0..n)
+                .map(|a| (0..n).map(|b| ring.w(a, b) / n as f64).sum())
+                .collect();
+            ring.volume = ring.rho.iter().map(|r| 1.0 / (n as f64 * r)).collect();
+            ring
         }
 
         fn w(&self, a: usize, b: usize) -> f64 {
@@ -237,7 +245,9 @@ mod tests {
     }
 
     /// Basis size 0: the power method.
-    fn solve(basis: usize, cap: u32, tolerance: f64) -> (Vec<f64>, u32, f64) {
+    /// The iterate, its products, its residual max |r/λ − 1| and its
+    /// distance to the exact eigenvector ρ, max |S ρ̄ / (ρ S̄) − 1|.
+    fn solve(basis: usize, cap: u32, tolerance: f64) -> (Vec<f64>, u32, f64, f64) {
         let mut ring = Ring::new(200, 0.04);
         let mass = vec![1.0; 200];
         let volume = ring.volume.clone();
@@ -259,29 +269,44 @@ mod tests {
         let r: Vec<f64> = m.iter().zip(&s).map(|(m, s)| m / s).collect();
         let mean = r.iter().sum::<f64>() / r.len() as f64;
         let worst = r.iter().map(|r| (r / mean - 1.0).abs()).fold(0.0, f64::max);
-        (s, steps, worst)
+        // S_a = ρ_a solves S = A S exactly: Σ_b (m_b/ρ_b) ρ_b W_ab = ρ_a.
+        let ratio: Vec<f64> = s.iter().zip(&ring.rho).map(|(s, r)| s / r).collect();
+        let rm = ratio.iter().sum::<f64>() / ratio.len() as f64;
+        let dist = ratio
+            .iter()
+            .map(|q| (q / rm - 1.0).abs())
+            .fold(0.0, f64::max);
+        (s, steps, worst, dist)
     }
 
     #[test]
     fn lanczos_meets_the_tolerance_in_fewer_products_than_the_power_method() {
-        let (s, steps, worst) = solve(MAX_BASIS, 200, 1e-10);
-        // Measured: 28 products (one basis), residual 1.3e-11.
+        let (s, steps, worst, dist) = solve(MAX_BASIS, 200, 1e-10);
+        // Measured: 24 products (one basis), residual 8.6e-11, 1.4e-9 from
+        // the exact eigenvector ρ.
         assert!(worst <= 1e-10, "{worst:e}");
-        assert!(steps <= 56, "{steps}");
+        assert!(steps <= 48, "{steps}");
+        assert!(dist < 4.5e-9, "{dist:e}");
         // The Perron vector has one sign (the Ritz vector's is free).
         assert!(s.iter().all(|&v| v * s[0] > 0.0), "one sign");
-        let (_, p_steps, p_worst) = solve(0, 200, 1e-10);
-        // Measured: the power method is still at 1.07e-6 after 200 products.
-        assert!(p_steps == 200 && p_worst > 3.5e-7, "{p_steps} {p_worst:e}");
+        let (_, p_steps, p_worst, p_dist) = solve(0, 200, 1e-10);
+        // Measured: the power method is still at a residual of 1.7e-8,
+        // 1.07e-6 from ρ, after 200 products.
+        assert!(p_steps == 200, "{p_steps}");
+        assert!(
+            p_worst > 5.6e-9 && p_dist > 3.6e-7,
+            "{p_worst:e} {p_dist:e}"
+        );
     }
 
     #[test]
     fn lanczos_restarts_without_losing_the_iterate() {
         // A basis of 5 vectors, restarted from the Ritz vector (and its
         // known image, at no product) until the tolerance is met.
-        let (_, steps, worst) = solve(5, 300, 1e-10);
-        // Measured: 118 products, residual 9.7e-11.
+        let (_, steps, worst, dist) = solve(5, 300, 1e-10);
+        // Measured: 84 products, residual 7.7e-11, 1.6e-9 from ρ.
         assert!(worst <= 1e-10, "{worst:e} after {steps}");
-        assert!(steps < 240, "{steps}");
+        assert!(steps < 250, "{steps}");
+        assert!(dist < 5e-9, "{dist:e}");
     }
 }

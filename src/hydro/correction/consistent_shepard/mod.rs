@@ -57,6 +57,14 @@
 //! and not within 30 at n = 128, 256 (117×, 31×, 14.5× at 30); Lanczos in 12,
 //! 16, 14 products, and 13600×, 5060×, 2530× at its stop (30, 25, 20).
 //!
+//! The fixed point is known: with the summation density ρ_a =
+//! Σ_b m_b W(r_ab, H_a) and V⁰ = m/ρ, S = ρ solves S = A S exactly
+//! (Σ_b (m_b/ρ_b) ρ_b W_ab = ρ_a), and it is positive, hence the Perron
+//! vector. The converged ρ̃ = ρ/S is uniform: σ(M0) → 0 by construction,
+//! and a flow loses its density structure (the reduced Sod tube at t = 0
+//! is flat to 4.8e-8; Sod L1 at t = 0.2: 0.255, against 0.069 with 30
+//! power steps and 0.021 uncorrected; docs/corrections.md).
+//!
 //! Global sums (dot products, means) are fixed-point sums
 //! ([`crate::comm::Comm::exact_sums`]), and the small eigenproblem is
 //! solved in the same arithmetic on every rank: the factors have the same
