@@ -370,3 +370,25 @@ def test_ic_file_from_two_ranks_matches_one(scene, tmp_path):
         for k in ("ParticleIDs", "Coordinates", "Velocities", "Masses", "InternalEnergy"):
             assert np.array_equal(a["PartType0"][k][...], b["PartType0"][k][...]), k
         assert int(b["Header"].attrs["NumPart_Total"][0]) == 5000
+
+
+@pytest.mark.parametrize("correction", ["shepard", "consistent_shepard"])
+def test_shepard_schemes_on_two_ranks_match_one(tmp_path, correction):
+    """The Shepard schemes' snapshots on 2 ranks are the one-rank files bit
+    for bit, PartitionOfUnity included: the reduced Sod tube (9216, n = 100,
+    to t = 0.02). (Before the factors were kept by own-particle order, the
+    scatter halo's ghosts in front of the own particles made the 2-rank
+    PartitionOfUnity skip its division by S: 4606 of 9216 rows differed,
+    1.0 against 0.785.)"""
+    sets = {"initial_conditions.n_particles": 9216, "time.end": 0.02,
+            "sph.correction": correction, "sph.neighbours.n": 100,
+            "output.snapshot_times": []}
+    sod = ct.REPO / "problems" / "sod.toml"
+    one, two = tmp_path / "one", tmp_path / "two"
+    ct.run(sod, one, sets, threads=1, timeout=600)
+    ct.run(sod, two, sets, threads=1, mpirun=mpirun(2), timeout=900)
+    snaps1, snaps2 = ct.snapshot_paths(one), ct.snapshot_paths(two)
+    assert [p.name for p in snaps1] == [p.name for p in snaps2] and len(snaps1) == 2
+    for a, b in zip(snaps1, snaps2):
+        diff = ct.hdf5_differences(a, b)
+        assert not diff, f"{b.name} on 2 ranks differs from 1 rank: {diff}"

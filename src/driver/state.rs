@@ -133,8 +133,8 @@ pub struct Scratch {
 /// What the corrections hold between the stages of a step.
 #[derive(Debug, Clone, Default)]
 pub struct CorrectionState {
-    /// S_a of the active particles (store index; 1 elsewhere), for the
-    /// Shepard schemes.
+    /// S_a of the rank's own particles, in their order (index − the start
+    /// of `halo.local`; 1 for the inactive ones), for the Shepard schemes.
     pub shepard: Vec<f64>,
     /// The operators of the matrix schemes (store index).
     pub built: Built,

@@ -72,8 +72,12 @@ pub fn shepard_factors<K: Kernel, B: Boundary>(cx: &Ctx<'_, B>, st: &mut State) 
         }
     }
     st.halo.refresh(cx.comm, &mut [&mut p.rho]);
+    // Kept for the own particles only, in their order: the scatter halo
+    // that comes before the partition-of-unity stage adds ghosts in front
+    // of them as well as behind, so store indices do not last.
+    let own = st.halo.local.clone();
     let corr = &mut st.scratch.correction;
-    corr.shepard = s;
+    corr.shepard = s[own].to_vec();
     corr.shepard_steps = steps;
     st.scratch.tree = Some(tree);
     pairs
@@ -82,11 +86,13 @@ pub fn shepard_factors<K: Kernel, B: Boundary>(cx: &Ctx<'_, B>, st: &mut State) 
 /// M0 of the active particles for the kernel W/S of a Shepard scheme
 /// (nothing without one).
 pub fn shepard_m0(st: &mut State) {
-    if st.scratch.correction.shepard.len() != st.parts.len() {
+    let own = st.halo.local.clone();
+    if st.scratch.correction.shepard.len() != own.len() {
         return;
     }
     let active = st.active();
-    for (i, s) in st.scratch.correction.shepard.iter().enumerate() {
+    for (k, s) in st.scratch.correction.shepard.iter().enumerate() {
+        let i = own.start + k;
         if active[i] {
             st.parts.m0[i] /= s;
         }
