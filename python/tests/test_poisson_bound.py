@@ -172,3 +172,16 @@ def test_verdict_rejects_a_steeper_n_dependence():
     assert all(not e["sigma_agrees"] for e in v["n_slopes"])
     assert all(e["sigma_agrees"] for e in v["h_slopes"])
     assert v["holds_sigma"] is False and v["holds"] is False
+
+
+def test_gresho_points_read_the_convergence_csv(tmp_path):
+    from consph.studies.convergence.measure import COLUMNS
+    from consph.studies.accuracy_cost.measure import write_csv
+    rows = [{"problem": "gresho", "series": "zhu64", "n_particles": 1024, "n": 64.0,
+             "err_l1": 0.29, "sigma_m0": 0.011, "h_mean": 0.31},
+            {"problem": "sound_wave", "series": "zhu64", "n_particles": 2048, "n": 64.0,
+             "err_l1": 0.05, "sigma_m0": 4e-7, "h_mean": 0.08}]
+    write_csv(tmp_path / "convergence.csv", COLUMNS, rows)
+    points = pb.gresho_points(tmp_path / "convergence.csv")
+    assert points == [{"n_particles": 1024.0, "n": 64.0, "sigma_m0": 0.011, "err_l1": 0.29,
+                       "h": 0.31, "series": "zhu64"}]

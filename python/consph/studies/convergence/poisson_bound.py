@@ -513,6 +513,18 @@ def alternative_summary(fit: dict) -> str:
     return "\n".join(lines)
 
 
+def gresho_points(path) -> list[dict]:
+    """The Gresho runs to plot: a JSON list of {n_particles, n, h, sigma_m0,
+    err_l1}, or the convergence study's convergence.csv (its gresho rows,
+    h from h_mean)."""
+    path = Path(path)
+    if path.suffix != ".csv":
+        return json.loads(path.read_text())
+    keys = ("n_particles", "n", "sigma_m0", "err_l1")
+    return [{**{k: float(r[k]) for k in keys}, "h": float(r["h_mean"]), "series": r["series"]}
+            for r in measure.read_csv(path) if r["problem"] == "gresho" and r["err_l1"]]
+
+
 def main(argv=None) -> int:
     """``--out DIR [--quick] [--binary PATH] [--threads T] [--gresho FILE.json]
     [--dim D]``: measure, fit, write DIR/poisson_bound.csv and .png, print
@@ -525,7 +537,8 @@ def main(argv=None) -> int:
     ap.add_argument("--dim", type=int, default=DIMENSION,
                     help="the exponent d of (ln n + γ)^d / n (3; 1 for the 1D form)")
     ap.add_argument("--gresho", type=Path, default=None,
-                    help="JSON list of {n_particles, n, h, sigma_m0, err_l1}")
+                    help="JSON list of {n_particles, n, h, sigma_m0, err_l1}, or the "
+                         "convergence study's convergence.csv")
     args = ap.parse_args(argv)
     sizes = QUICK if args.quick else FULL
     args.out.mkdir(parents=True, exist_ok=True)
@@ -534,7 +547,7 @@ def main(argv=None) -> int:
     fit = fit_bound(rows, dim=args.dim)
     verdicts = verdict(fit)
     measure.write_csv(args.out / "poisson_bound.csv", COLUMNS, fit["rows"])
-    gresho = json.loads(args.gresho.read_text()) if args.gresho else None
+    gresho = gresho_points(args.gresho) if args.gresho else None
     plot_bound(fit, gresho, args.out / "poisson_bound.png")
     alt = 1 if args.dim != 1 else DIMENSION
     text = summary(fit, verdicts) + "\n" + alternative_summary(fit_bound(rows, dim=alt))
