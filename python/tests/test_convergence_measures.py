@@ -143,3 +143,15 @@ def test_the_slab_condition_refuses_a_thin_slab():
     thin = cases.Problem("gresho", (1.0, 1.0, 1.0), cases.slab_particles((8,), 1))
     with pytest.raises(ValueError, match="H cap would bind"):
         cases.check_slab(thin, cases.SERIES)
+
+
+def test_extrapolation_to_a_target_follows_the_last_decade():
+    rows = [{"problem": "g", "series": "s", "n_particles": x, "err_l1": 3.0 * x ** -0.75,
+             "seconds": 1e-3 * x ** 1.5, "h_mean": 1.0, "n": 64}
+            for x in (1000, 4000, 16000)]
+    g = fits.extrapolate_to(rows, "g", "s", 3.0 * 1e6 ** -0.75)
+    assert g["n_particles"] == pytest.approx(1e6, rel=1e-9)
+    assert g["seconds"] == pytest.approx(1e-3 * 1e9, rel=1e-9)
+    assert g["p"] == pytest.approx(-0.75, abs=1e-12) and g["q"] == pytest.approx(1.5, abs=1e-12)
+    flat = [{**r, "err_l1": 0.1} for r in rows]
+    assert fits.extrapolate_to(flat, "g", "s", 0.01) is None

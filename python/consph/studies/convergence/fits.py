@@ -81,11 +81,12 @@ def cost_to_reach(rows: list[dict], problem: str, series: str, target: float,
 
 
 def cheapest(rows: list[dict], problem: str, target: float, key: str = "err_l1"):
-    """The series reaching *target* in the fewest measured wall seconds
-    (:func:`cost_to_reach` of each, sorted by their measured seconds)."""
+    """The series reaching *target*, cheapest first: :func:`cost_to_reach`
+    of each, sorted by the seconds at the target (interpolated between the
+    bracketing cases where there are two, else the measured case's)."""
     reached = [c for s in sorted({r["series"] for r in rows if r["problem"] == problem})
                if (c := cost_to_reach(rows, problem, s, target, key)) is not None]
-    return sorted(reached, key=lambda c: c["measured_seconds"])
+    return sorted(reached, key=lambda c: c["seconds"])
 
 
 def flattening(exps: dict, problem: str, fixed="fixed64", zhu="zhu64") -> dict:
@@ -97,3 +98,26 @@ def flattening(exps: dict, problem: str, fixed="fixed64", zhu="zhu64") -> dict:
     ratio = a / b if (np.isfinite(a) and np.isfinite(b) and b != 0) else float("nan")
     return {"fixed": a, "zhu": b, "ratio": ratio,
             "flattens": bool(np.isfinite(ratio) and ratio <= 0.5)}
+
+
+def extrapolate_to(rows: list[dict], problem: str, series: str, target: float,
+                   key: str = "err_l1") -> dict | None:
+    """Where one series would reach *target*, from power laws fitted over
+    its largest decade of N: the error's (err ~ N^p) and the wall time's
+    (seconds ~ N^q). None when the error does not fall there (p > -0.01,
+    flat to the fit's rounding) or fewer than two points. ``n_particles``,
+    ``seconds``, ``p``, ``q``."""
+    sr = series_rows(rows, problem, series)
+    if len(sr) < 2:
+        return None
+    n_max = max(int(r["n_particles"]) for r in sr)
+    last = [r for r in sr if int(r["n_particles"]) * 10 >= n_max]
+    n = [int(r["n_particles"]) for r in last]
+    p = exponent(n, _finite(last, key))
+    q = exponent(n, _finite(last, "seconds"))
+    if not (np.isfinite(p) and p < -0.01 and np.isfinite(q)):
+        return None
+    end = last[-1]
+    n_star = n_max * (target / number(end[key])) ** (1.0 / p)
+    return {"series": series, "n_particles": n_star, "p": p, "q": q,
+            "seconds": number(end["seconds"]) * (n_star / n_max) ** q}

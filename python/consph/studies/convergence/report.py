@@ -13,10 +13,11 @@ import numpy as np
 from ...plotting import pyplot, save_figure
 from ..accuracy_cost.measure import number
 from .cases import SERIES_BY_NAME
-from .fits import cheapest, exponents, flattening, series_rows
+from .fits import cheapest, exponents, extrapolate_to, flattening, series_rows
 
-#: The Gresho error the summary prices (the issue's example).
-GRESHO_TARGET = 0.02
+#: The Gresho errors the summary prices (the issue's example, 0.02, and
+#: one the full study's sizes reach).
+GRESHO_TARGETS = (0.1, 0.02)
 PROBLEM_TITLES = {"gresho": "Gresho-Chan vortex: L1 of v_phi",
                   "sound_wave": "sound wave: L1 of delta rho / A",
                   "sod": "Sod: L1 of rho"}
@@ -81,23 +82,32 @@ def _span(rows: list[dict], series: str, key: str) -> str:
     return f"{max(values):.3g} ... {min(values):.3g}" if values else "-"
 
 
-def target_text(rows: list[dict], target: float = GRESHO_TARGET) -> str:
-    """The series that reach the Gresho target, cheapest first."""
+def target_text(rows: list[dict], target: float) -> str:
+    """The series that reach the Gresho *target*, cheapest first; when none
+    does, where each would, extrapolated from its largest decade."""
     if not any(r["problem"] == "gresho" for r in rows):
         return ""
     reached = cheapest(rows, "gresho", target)
-    if not reached:
-        best = min((number(r["err_l1"]) for r in rows if r["problem"] == "gresho"
-                    and number(r["err_l1"]) is not None), default=None)
-        return (f"Gresho L1 = {target:g}: no case reaches it (best {_fmt(best)}); "
-                "a larger N is needed.")
-    lines = [f"Gresho L1 = {target:g}, cheapest first (first measured case reaching it; "
-             "interpolated N and seconds at the target in brackets):"]
-    for c in reached:
-        lines.append(f"  {c['series']:<12} N = {c['measured_n_particles']} "
-                     f"(n = {_fmt(c['n'])}) err {_fmt(c['measured_error'])} in "
-                     f"{_fmt(c['measured_seconds'], '.1f')} s  "
-                     f"[N ~ {_fmt(c['n_particles'], '.0f')}, ~{_fmt(c['seconds'], '.1f')} s]")
+    lines = []
+    if reached:
+        lines.append(f"Gresho L1 = {target:g}, cheapest first (the first measured case reaching "
+                     "it; log-log interpolated N and seconds at the target in brackets):")
+        for c in reached:
+            lines.append(f"  {c['series']:<12} N = {c['measured_n_particles']} "
+                         f"(n = {_fmt(c['n'])}) err {_fmt(c['measured_error'])} in "
+                         f"{_fmt(c['measured_seconds'], '.1f')} s  "
+                         f"[N ~ {_fmt(c['n_particles'], '.0f')}, "
+                         f"~{_fmt(c['seconds'], '.1f')} s]")
+        return "\n".join(lines)
+    best = min((number(r["err_l1"]) for r in rows if r["problem"] == "gresho"
+                and number(r["err_l1"]) is not None), default=None)
+    lines.append(f"Gresho L1 = {target:g}: no case reaches it (best {_fmt(best)}). Extrapolated "
+                 "from each series' largest decade (err ~ N^p, seconds ~ N^q), cheapest first:")
+    guesses = [g for s in sorted({r["series"] for r in rows if r["problem"] == "gresho"})
+               if (g := extrapolate_to(rows, "gresho", s, target)) is not None]
+    for g in sorted(guesses, key=lambda g: g["seconds"]):
+        lines.append(f"  {g['series']:<12} N ~ {g['n_particles']:.3g} in ~{g['seconds']:.3g} s "
+                     f"(p = {g['p']:.2f}, q = {g['q']:.2f})")
     return "\n".join(lines)
 
 
@@ -106,7 +116,7 @@ def summary_text(rows: list[dict], config: dict, seconds: float, notes=()) -> st
              f"problems {', '.join(config['problems'])}; series {', '.join(config['series'])}; "
              f"{len(rows)} cases; {seconds:.0f} s in all", "",
              "Exponents p of the error ~ x^p (log-log least squares):", exponent_table(rows),
-             "", *verdicts(rows), "", target_text(rows)]
+             "", *verdicts(rows), "", *[target_text(rows, t) for t in GRESHO_TARGETS]]
     if notes:
         lines += ["", "Notes:", *[f"  {n}" for n in notes]]
     return "\n".join(lines) + "\n"

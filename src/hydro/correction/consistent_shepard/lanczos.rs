@@ -17,7 +17,8 @@
 //! the Kaniel–Paige–Saad bounds). The gather kernel W(r_ab, H_a) is symmetric only up to
 //! the variation of H; the basis is orthogonalised against every earlier
 //! vector (so the small matrix H_k is Hessenberg, not exactly tridiagonal)
-//! and the Ritz pair is taken from its symmetric part, while the residual
+//! and the Ritz pair is that of H_k itself, started from the top pair of
+//! its symmetric part ([`super::ritz`]), while the residual
 //! is that of the exact relation A Q_k = Q_{k+1} H̄_k: the stopping test
 //! measures the true r_a = (A S)_a / S_a whatever the asymmetry.
 
