@@ -155,3 +155,23 @@ def test_extrapolation_to_a_target_follows_the_last_decade():
     assert g["p"] == pytest.approx(-0.75, abs=1e-12) and g["q"] == pytest.approx(1.5, abs=1e-12)
     flat = [{**r, "err_l1": 0.1} for r in rows]
     assert fits.extrapolate_to(flat, "g", "s", 0.01) is None
+
+
+def test_report_only_keeps_the_cases_outside_its_selection(tmp_path):
+    from consph.studies.accuracy_cost.measure import read_csv, write_csv
+    from consph.studies.convergence import measure, study  # study: the function
+    rows = [{"problem": "gresho", "series": "zhu64", "n_particles": n, "n": 64.0,
+             "err_l1": 0.3 * (n / 1024) ** -0.3, "err_secondary": 0.3, "sigma_m0": 0.01,
+             "seconds": n / 1000, "updates": 10 * n, "pair_interactions": 100 * n,
+             "h_mean": 0.3 * (n / 1024) ** (-1 / 6), "steps": 10}
+            for n in cases.FULL["gresho"].particles]
+    other = {**rows[0], "problem": "sound_wave", "n_particles": 2048}
+    write_csv(tmp_path / "convergence.csv", measure.COLUMNS, rows + [other])
+    result = study(tmp_path, problems=["gresho"], series=["zhu64", "fixed64"],
+                         report_only=True, plot=False, log=lambda *_: None)
+    assert len(result["rows"]) == len(rows)
+    assert len(result["notes"]) == len(rows)  # fixed64: not run yet, each N
+    kept = read_csv(tmp_path / "convergence.csv")
+    assert {(r["problem"], int(r["n_particles"])) for r in kept} >= {("sound_wave", 2048)}
+    assert len(kept) == len(rows) + 1
+    assert "zhu64" in (tmp_path / "summary.txt").read_text()

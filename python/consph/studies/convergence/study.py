@@ -34,15 +34,17 @@ def _previous(out: Path) -> dict:
 
 def study(out, problems=None, series=None, quick=False, threads=THREADS, binary=None,
           resume=False, keep_snapshots=False, plot=True, timeout=ct.SCRIPT_TIMEOUT,
-          log=print) -> dict:
+          report_only=False, log=print) -> dict:
     """Run the study into *out* (see the package doc). *problems* and
     *series* are names (default: all of the full or quick study); with
-    *resume*, cases already in OUT/convergence.csv are not run again.
+    *resume*, cases already in OUT/convergence.csv are not run again; with
+    *report_only*, none is run: the summary and plots are made from those
+    cases alone (the missing ones are listed in the notes).
     Returns ``rows``, ``notes``, ``summary`` and ``seconds``."""
     start = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    binary = ct.find_binary(binary)
+    binary = None if report_only else ct.find_binary(binary)
     table = QUICK if quick else FULL
     problems = list(problems or table)
     unknown = [p for p in problems if p not in table]
@@ -55,8 +57,16 @@ def study(out, problems=None, series=None, quick=False, threads=THREADS, binary=
     chosen = [SERIES_BY_NAME[s] for s in names]
     if "gresho" in problems:
         check_slab(table["gresho"], chosen)
-    done = _previous(out) if resume else {}
+    earlier = _previous(out)
+    done = earlier if (resume or report_only) else {}
     rows, notes = [], []
+
+    def save():
+        # The cases of OUT/convergence.csv outside this selection are kept.
+        mine = {_key(r) for r in rows}
+        write_csv(out / "convergence.csv", COLUMNS,
+                  rows + [r for k, r in earlier.items() if k not in mine])
+
     for name in problems:
         problem = table[name]
         for s in chosen:
@@ -64,6 +74,9 @@ def study(out, problems=None, series=None, quick=False, threads=THREADS, binary=
                 key = (name, s.name, int(n_particles))
                 if key in done:
                     rows.append(done[key])
+                    continue
+                if report_only:
+                    notes.append(f"{name} {s.name} N={n_particles}: not run yet")
                     continue
                 t0 = time.perf_counter()
                 try:
@@ -79,8 +92,8 @@ def study(out, problems=None, series=None, quick=False, threads=THREADS, binary=
                     f"err_l1={row['err_l1']:.4g} err2={row['err_secondary']:.4g} "
                     f"sigma_m0={row['sigma_m0']:.3g} {row['seconds']:.1f} s "
                     f"[{time.perf_counter() - t0:.1f} s]")
-                write_csv(out / "convergence.csv", COLUMNS, rows)
-    write_csv(out / "convergence.csv", COLUMNS, rows)
+                save()
+    save()
     seconds = time.perf_counter() - start
     config = {"problems": problems, "series": names}
     summary = summary_text(rows, config, seconds, notes)
@@ -110,12 +123,15 @@ def main(argv=None) -> int:
                    help="consph binary (default target/release/consph or $CONSPH_BINARY)")
     p.add_argument("--resume", action="store_true",
                    help="keep the cases already in OUT/convergence.csv")
+    p.add_argument("--report-only", action="store_true",
+                   help="run nothing: summary and plots from OUT/convergence.csv")
     p.add_argument("--keep-snapshots", action="store_true")
     p.add_argument("--no-plot", action="store_true")
     args = p.parse_args(argv)
     try:
         study(args.out, args.problems, args.series, args.quick, args.threads, args.binary,
-              args.resume, args.keep_snapshots, not args.no_plot)
+              args.resume, args.keep_snapshots, not args.no_plot,
+              report_only=args.report_only)
     except (ct.ConsphError, FileNotFoundError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
