@@ -54,12 +54,7 @@ pub fn shepard_factors<K: Kernel, B: Boundary>(cx: &Ctx<'_, B>, st: &mut State) 
     let (mut s, mut pairs) = kernel_sums::<K, B>(&cx.bnd, p, &v0, &groups, &active, &tree);
     let mut steps = 0;
     if c.kind == CorrectionKind::ConsistentShepard {
-        let (s_cons, n_steps, n_pairs) =
-            consistent::<K, B>(cx, st, &v0, &s, &active, &groups, &tree);
-        let idx: Vec<usize> = own.clone().filter(|&i| active[i]).collect();
-        for (k, &i) in idx.iter().enumerate() {
-            s[i] = s_cons[k];
-        }
+        let (n_steps, n_pairs) = consistent::<K, B>(cx, st, &v0, &mut s, &active, &groups, &tree);
         steps = n_steps;
         pairs += n_pairs;
     }
@@ -144,8 +139,9 @@ impl<K: Kernel, B: Boundary> Space for Particles<'_, '_, K, B> {
     }
 }
 
-/// The consistent factors of the own active particles (in store order)
-/// from the plain ones `s1`, the products and the kernel evaluations:
+/// The consistent factors of the own active particles, written over the
+/// plain ones in `s` (store index); returns the products and the kernel
+/// evaluations:
 /// Lanczos when every particle of every rank is active (A linear), else
 /// the normalised power method (the inactive neighbours make A affine).
 /// The scale of S is free (the problem is homogeneous): it is held at the
@@ -155,18 +151,18 @@ fn consistent<K: Kernel, B: Boundary>(
     cx: &Ctx<'_, B>,
     st: &mut State,
     v0: &[f64],
-    s1: &[f64],
+    s: &mut [f64],
     active: &[bool],
     groups: &[Group],
     tree: &NeighbourTree,
-) -> (Vec<f64>, u32, u64) {
+) -> (u32, u64) {
     let c = cx.plan.loaded.scene.sph.correction();
     let own = st.halo.local.clone();
     let idx: Vec<usize> = own.clone().filter(|&i| active[i]).collect();
     let inactive = cx.comm.sum_u64((own.len() - idx.len()) as u64);
     let volume: Vec<f64> = idx.iter().map(|&i| v0[i]).collect();
     let mass: Vec<f64> = idx.iter().map(|&i| st.parts.mass[i]).collect();
-    let start: Vec<f64> = idx.iter().map(|&i| s1[i]).collect();
+    let start: Vec<f64> = idx.iter().map(|&i| s[i]).collect();
     let pb = Problem {
         volume: &volume,
         mass: &mass,
@@ -185,13 +181,16 @@ fn consistent<K: Kernel, B: Boundary>(
         pairs: 0,
         kernel: PhantomData,
     };
-    let (s, steps) = match inactive {
+    let (x, steps) = match inactive {
         0 => lanczos(&mut sp, &pb, &start),
         _ => power(&mut sp, &pb, &start),
     };
-    let num: Vec<f64> = mass.iter().zip(&s).map(|(m, x)| m * x).collect();
+    let num: Vec<f64> = mass.iter().zip(&x).map(|(m, x)| m * x).collect();
     let anchor: Vec<f64> = mass.iter().zip(&start).map(|(m, x)| m * x).collect();
     let sums = sp.sums(&[num, anchor]);
     let scale = sums[1] / sums[0];
-    (s.iter().map(|x| x * scale).collect(), steps, sp.pairs)
+    for (&i, x) in idx.iter().zip(&x) {
+        s[i] = x * scale;
+    }
+    (steps, sp.pairs)
 }

@@ -43,8 +43,8 @@ def gresho_velocity(r) -> np.ndarray:
 
 
 def _box(snap) -> np.ndarray:
-    return np.asarray(snap.header["BoxSize"], float).reshape(-1)[:3] \
-        if np.size(snap.header["BoxSize"]) >= 3 else np.full(3, float(snap.header["BoxSize"]))
+    """/Header BoxSize as three edges (a scalar is a cube)."""
+    return np.broadcast_to(np.atleast_1d(np.asarray(snap.header["BoxSize"], float)), 3)
 
 
 def gresho_errors(path) -> dict:
