@@ -175,3 +175,23 @@ def test_report_only_keeps_the_cases_outside_its_selection(tmp_path):
     assert {(r["problem"], int(r["n_particles"])) for r in kept} >= {("sound_wave", 2048)}
     assert len(kept) == len(rows) + 1
     assert "zhu64" in (tmp_path / "summary.txt").read_text()
+
+
+def test_max_particles_runs_no_case_above_it(tmp_path):
+    import sys
+    from consph.studies.accuracy_cost.measure import write_csv
+    from consph.studies.convergence import measure, study  # study: the function
+    done = [{"problem": "gresho", "series": "zhu64", "n_particles": n, "n": 64.0,
+             "err_l1": 0.3 * (n / 1024) ** -0.3, "err_secondary": 0.3, "sigma_m0": 0.01,
+             "seconds": n / 1000, "updates": 10 * n, "pair_interactions": 100 * n,
+             "h_mean": 0.3 * (n / 1024) ** (-1 / 6), "steps": 10}
+            for n in cases.FULL["gresho"].particles]
+    write_csv(tmp_path / "convergence.csv", measure.COLUMNS, done)
+    # Every fixed64 case is above the cap, so none runs: a binary that would
+    # fail any run (the python interpreter) is never called.
+    result = study(tmp_path, problems=["gresho"], series=["zhu64", "fixed64"], resume=True,
+                   binary=sys.executable, plot=False, max_particles=1000,
+                   log=lambda *_: None)
+    assert len(result["rows"]) == len(done)
+    assert result["notes"] == [f"gresho fixed64 N={n}: not run (above --max-particles 1000)"
+                               for n in cases.FULL["gresho"].particles]

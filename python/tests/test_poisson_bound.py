@@ -185,3 +185,28 @@ def test_gresho_points_read_the_convergence_csv(tmp_path):
     points = pb.gresho_points(tmp_path / "convergence.csv")
     assert points == [{"n_particles": 1024.0, "n": 64.0, "sigma_m0": 0.011, "err_l1": 0.29,
                        "h": 0.31, "series": "zhu64"}]
+
+
+def test_gresho_verdict_compares_slopes_with_the_particle_term():
+    ns = np.array([64.0, 103.0, 164.0, 253.0, 375.0])
+    hs = 0.3 * (ns / 64.0) ** -0.5
+    zhu = [{"series": "zhu64", "n_particles": 1024 * (k + 1), "n": n, "h": h,
+            "sigma_m0": 2e-4 * float(pb.particle_term(n)), "err_l1": 0.1}
+           for k, (n, h) in enumerate(zip(ns, hs))]
+    # Fixed n: σ(M0) independent of H agrees; one falling as H (slope 1) does not.
+    flat = [{"series": "fixed64", "n_particles": 1024 * (k + 1), "n": 64.0, "h": h,
+             "sigma_m0": 1e-2, "err_l1": 0.2} for k, h in enumerate(hs)]
+    steep = [{**p, "series": "fixed200", "n": 200.0, "sigma_m0": 1e-2 * p["h"]} for p in flat]
+    # Consistent Shepard corrects M0 itself: left out.
+    cs = [{**p, "series": "zhu64_cs", "sigma_m0": 1e-5} for p in zhu]
+    rows = {r["series"]: r for r in pb.gresho_verdict(zhu + flat + steep + cs)}
+    assert set(rows) == {"zhu64", "fixed64", "fixed200"}
+    z = rows["zhu64"]
+    assert z["against"] == "n" and z["agrees"]
+    assert z["measured"] == pytest.approx(z["predicted"], abs=1e-12)
+    assert z["c0"] == pytest.approx(2e-4, rel=1e-12)
+    assert rows["fixed64"]["against"] == "H" and rows["fixed64"]["agrees"]
+    assert rows["fixed64"]["measured"] == pytest.approx(0.0, abs=1e-12)
+    assert rows["fixed200"]["measured"] == pytest.approx(1.0, abs=1e-12)
+    assert not rows["fixed200"]["agrees"]
+    assert "fixed200" in pb.gresho_summary(list(rows.values()))

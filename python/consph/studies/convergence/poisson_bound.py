@@ -525,6 +525,48 @@ def gresho_points(path) -> list[dict]:
             for r in measure.read_csv(path) if r["problem"] == "gresho" and r["err_l1"]]
 
 
+def gresho_verdict(points: list[dict], kernel: str = "wendland_c4", dim: int = DIMENSION,
+                   tolerance: float = 0.25) -> list[dict]:
+    """Where the bound's particle term describes the Gresho runs' σ(M0)
+    (time means of flows started from a lattice): per series of *points*
+    (:func:`gresho_points`) without a correction of M0 (consistent Shepard's
+    σ(M0) is its own target, not the particle term's), the log-log slope of
+    σ(M0) against n where n varies (the Zhu series; predicted: P's slope over
+    the same n) and against H where it does not (fixed n; predicted 0, as P
+    does not depend on H), each with whether they agree within *tolerance*,
+    and σ(M0)/P at the series' largest N (the constant c0 of the flow)."""
+    out = []
+    for name in sorted({p.get("series", "") for p in points}):
+        sel = sorted((p for p in points if p.get("series", "") == name and p["sigma_m0"] > 0),
+                     key=lambda p: p["n_particles"])
+        if len(sel) < 2 or name.endswith("_cs"):
+            continue
+        ns = np.array([p["n"] for p in sel])
+        hs = np.array([p["h"] for p in sel])
+        sig = np.array([p["sigma_m0"] for p in sel])
+        pred = particle_term(ns, kernel, dim)
+        varies = ns.max() / ns.min() > 1.01
+        against = "n" if varies else "H"
+        measured = _slope(ns, sig) if varies else _slope(hs, sig)
+        predicted = _slope(ns, pred) if varies else 0.0
+        out.append({"series": name, "against": against, "measured": measured,
+                    "predicted": predicted, "agrees": abs(measured - predicted) <= tolerance,
+                    "c0": float(sig[-1] / pred[-1]), "n_range": (float(ns[0]), float(ns[-1])),
+                    "h_range": (float(hs[0]), float(hs[-1]))})
+    return out
+
+
+def gresho_summary(rows: list[dict]) -> str:
+    """The printed lines of :func:`gresho_verdict`."""
+    lines = ["Gresho runs (σ(M0) time means) against the particle term P(n):"]
+    for r in rows:
+        rng = r["n_range"] if r["against"] == "n" else r["h_range"]
+        lines.append(f"  {r['series']:<11} slope vs {r['against']} over {rng[0]:.3g} … "
+                     f"{rng[1]:.3g}: {r['measured']:+.3f} (predicted {r['predicted']:+.3f}) "
+                     f"{_ok(r['agrees'])}; σ(M0)/P at the largest N {r['c0']:.3g}")
+    return "\n".join(lines)
+
+
 def main(argv=None) -> int:
     """``--out DIR [--quick] [--binary PATH] [--threads T] [--gresho FILE.json]
     [--dim D]``: measure, fit, write DIR/poisson_bound.csv and .png, print
@@ -551,6 +593,8 @@ def main(argv=None) -> int:
     plot_bound(fit, gresho, args.out / "poisson_bound.png")
     alt = 1 if args.dim != 1 else DIMENSION
     text = summary(fit, verdicts) + "\n" + alternative_summary(fit_bound(rows, dim=alt))
+    if gresho:
+        text += "\n" + gresho_summary(gresho_verdict(gresho, dim=args.dim))
     measure.write_text(args.out / "poisson_bound.txt", text + "\n")
     print(text)
     print(f"wrote {args.out / 'poisson_bound.csv'}, {args.out / 'poisson_bound.png'}")

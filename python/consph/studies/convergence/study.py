@@ -34,12 +34,13 @@ def _previous(out: Path) -> dict:
 
 def study(out, problems=None, series=None, quick=False, threads=THREADS, binary=None,
           resume=False, keep_snapshots=False, plot=True, timeout=ct.SCRIPT_TIMEOUT,
-          report_only=False, log=print) -> dict:
+          report_only=False, max_particles=None, log=print) -> dict:
     """Run the study into *out* (see the package doc). *problems* and
     *series* are names (default: all of the full or quick study); with
     *resume*, cases already in OUT/convergence.csv are not run again; with
     *report_only*, none is run: the summary and plots are made from those
-    cases alone (the missing ones are listed in the notes).
+    cases alone (the missing ones are listed in the notes); cases with more
+    than *max_particles* particles are not run (listed in the notes too).
     Returns ``rows``, ``notes``, ``summary`` and ``seconds``."""
     start = time.perf_counter()
     out = Path(out)
@@ -77,6 +78,10 @@ def study(out, problems=None, series=None, quick=False, threads=THREADS, binary=
                     continue
                 if report_only:
                     notes.append(f"{name} {s.name} N={n_particles}: not run yet")
+                    continue
+                if max_particles is not None and n_particles > max_particles:
+                    notes.append(f"{name} {s.name} N={n_particles}: not run "
+                                 f"(above --max-particles {max_particles})")
                     continue
                 t0 = time.perf_counter()
                 try:
@@ -125,13 +130,18 @@ def main(argv=None) -> int:
                    help="keep the cases already in OUT/convergence.csv")
     p.add_argument("--report-only", action="store_true",
                    help="run nothing: summary and plots from OUT/convergence.csv")
+    p.add_argument("--max-particles", type=int, default=None,
+                   help="run no case with more particles than this (the costliest series "
+                        "to a smaller N)")
     p.add_argument("--keep-snapshots", action="store_true")
     p.add_argument("--no-plot", action="store_true")
     args = p.parse_args(argv)
+    if args.max_particles is not None and args.max_particles < 1:
+        p.error(f"--max-particles must be a positive particle count, not {args.max_particles}")
     try:
         study(args.out, args.problems, args.series, args.quick, args.threads, args.binary,
               args.resume, args.keep_snapshots, not args.no_plot,
-              report_only=args.report_only)
+              report_only=args.report_only, max_particles=args.max_particles)
     except (ct.ConsphError, FileNotFoundError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
