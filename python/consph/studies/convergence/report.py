@@ -142,6 +142,10 @@ def _plot(rows: list[dict], path: Path, xkey: str, xlabel: str) -> Path:
         ax.set_ylabel("L1 error")
         ax.set_title(PROBLEM_TITLES.get(problem, problem), fontsize=10)
         ax.grid(True, which="both", alpha=0.3)
+        # Labels at 1, 2 and 5 per decade only: a narrow axis would print its
+        # minor ticks' labels over each other.
+        ax.xaxis.set_major_locator(plt.LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+        ax.xaxis.set_minor_formatter(plt.NullFormatter())
         ax.legend(fontsize=7)
     return save_figure(fig, path, tight=True)
 
