@@ -157,14 +157,19 @@ def test_extrapolation_to_a_target_follows_the_last_decade():
     assert fits.extrapolate_to(flat, "g", "s", 0.01) is None
 
 
-def test_report_only_keeps_the_cases_outside_its_selection(tmp_path):
-    from consph.studies.accuracy_cost.measure import read_csv, write_csv
-    from consph.studies.convergence import measure, study  # study: the function
-    rows = [{"problem": "gresho", "series": "zhu64", "n_particles": n, "n": 64.0,
+def _gresho_zhu64_rows() -> list[dict]:
+    """Synthetic convergence.csv rows: Gresho, zhu64, every full-study N."""
+    return [{"problem": "gresho", "series": "zhu64", "n_particles": n, "n": 64.0,
              "err_l1": 0.3 * (n / 1024) ** -0.3, "err_secondary": 0.3, "sigma_m0": 0.01,
              "seconds": n / 1000, "updates": 10 * n, "pair_interactions": 100 * n,
              "h_mean": 0.3 * (n / 1024) ** (-1 / 6), "steps": 10}
             for n in cases.FULL["gresho"].particles]
+
+
+def test_report_only_keeps_the_cases_outside_its_selection(tmp_path):
+    from consph.studies.accuracy_cost.measure import read_csv, write_csv
+    from consph.studies.convergence import measure, study  # study: the function
+    rows = _gresho_zhu64_rows()
     other = {**rows[0], "problem": "sound_wave", "n_particles": 2048}
     write_csv(tmp_path / "convergence.csv", measure.COLUMNS, rows + [other])
     result = study(tmp_path, problems=["gresho"], series=["zhu64", "fixed64"],
@@ -181,11 +186,7 @@ def test_max_particles_runs_no_case_above_it(tmp_path):
     import sys
     from consph.studies.accuracy_cost.measure import write_csv
     from consph.studies.convergence import measure, study  # study: the function
-    done = [{"problem": "gresho", "series": "zhu64", "n_particles": n, "n": 64.0,
-             "err_l1": 0.3 * (n / 1024) ** -0.3, "err_secondary": 0.3, "sigma_m0": 0.01,
-             "seconds": n / 1000, "updates": 10 * n, "pair_interactions": 100 * n,
-             "h_mean": 0.3 * (n / 1024) ** (-1 / 6), "steps": 10}
-            for n in cases.FULL["gresho"].particles]
+    done = _gresho_zhu64_rows()
     write_csv(tmp_path / "convergence.csv", measure.COLUMNS, done)
     # Every fixed64 case is above the cap, so none runs: a binary that would
     # fail any run (the python interpreter) is never called.
