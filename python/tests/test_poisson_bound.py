@@ -177,14 +177,14 @@ def test_verdict_rejects_a_steeper_n_dependence():
 def test_gresho_points_read_the_convergence_csv(tmp_path):
     from consph.studies.convergence.measure import COLUMNS
     from consph.studies.accuracy_cost.measure import write_csv
-    rows = [{"problem": "gresho", "series": "zhu64", "n_particles": 1024, "n": 64.0,
-             "err_l1": 0.29, "sigma_m0": 0.011, "h_mean": 0.31},
+    rows = [{"problem": "gresho", "series": "zhu64", "correction": "none", "n_particles": 1024,
+             "n": 64.0, "err_l1": 0.29, "sigma_m0": 0.011, "h_mean": 0.31},
             {"problem": "sound_wave", "series": "zhu64", "n_particles": 2048, "n": 64.0,
              "err_l1": 0.05, "sigma_m0": 4e-7, "h_mean": 0.08}]
     write_csv(tmp_path / "convergence.csv", COLUMNS, rows)
     points = pb.gresho_points(tmp_path / "convergence.csv")
     assert points == [{"n_particles": 1024.0, "n": 64.0, "sigma_m0": 0.011, "err_l1": 0.29,
-                       "h": 0.31, "series": "zhu64"}]
+                       "h": 0.31, "series": "zhu64", "correction": "none"}]
 
 
 def test_gresho_verdict_compares_slopes_with_the_particle_term():
@@ -198,7 +198,8 @@ def test_gresho_verdict_compares_slopes_with_the_particle_term():
              "sigma_m0": 1e-2, "err_l1": 0.2} for k, h in enumerate(hs)]
     steep = [{**p, "series": "fixed200", "n": 200.0, "sigma_m0": 1e-2 * p["h"]} for p in flat]
     # Consistent Shepard corrects M0 itself: left out.
-    cs = [{**p, "series": "zhu64_cs", "sigma_m0": 1e-5} for p in zhu]
+    cs = [{**p, "series": "zhu64_cs", "correction": "consistent_shepard", "sigma_m0": 1e-5}
+          for p in zhu]
     rows = {r["series"]: r for r in pb.gresho_verdict(zhu + flat + steep + cs)}
     assert set(rows) == {"zhu64", "fixed64", "fixed200"}
     z = rows["zhu64"]

@@ -515,13 +515,14 @@ def alternative_summary(fit: dict) -> str:
 
 def gresho_points(path) -> list[dict]:
     """The Gresho runs to plot: a JSON list of {n_particles, n, h, sigma_m0,
-    err_l1}, or the convergence study's convergence.csv (its gresho rows,
-    h from h_mean)."""
+    err_l1} (series and correction optional), or the convergence study's
+    convergence.csv (its gresho rows, h from h_mean)."""
     path = Path(path)
     if path.suffix != ".csv":
         return json.loads(path.read_text())
     keys = ("n_particles", "n", "sigma_m0", "err_l1")
-    return [{**{k: float(r[k]) for k in keys}, "h": float(r["h_mean"]), "series": r["series"]}
+    return [{**{k: float(r[k]) for k in keys}, "h": float(r["h_mean"]), "series": r["series"],
+             "correction": r["correction"]}
             for r in measure.read_csv(path) if r["problem"] == "gresho" and r["err_l1"]]
 
 
@@ -539,7 +540,7 @@ def gresho_verdict(points: list[dict], kernel: str = "wendland_c4", dim: int = D
     for name in sorted({p.get("series", "") for p in points}):
         sel = sorted((p for p in points if p.get("series", "") == name and p["sigma_m0"] > 0),
                      key=lambda p: p["n_particles"])
-        if len(sel) < 2 or name.endswith("_cs"):
+        if len(sel) < 2 or any(p.get("correction") == "consistent_shepard" for p in sel):
             continue
         ns = np.array([p["n"] for p in sel])
         hs = np.array([p["h"] for p in sel])
