@@ -157,6 +157,7 @@ fn spread_limits<B: Boundary>(
         .flat_map(|&i| [pos[i][0], pos[i][1], pos[i][2], h[i], step[i]])
         .collect();
     let all = ranks.all_gather(&mine);
+    let ranges = tree.ranges(step);
     let limit: Vec<AtomicU64> = (0..pos.len())
         .map(|_| AtomicU64::new(f64::INFINITY.to_bits()))
         .collect();
@@ -172,7 +173,10 @@ fn spread_limits<B: Boundary>(
                 half: [0.0; 3],
             };
             cand.clear();
-            tree.candidates(bnd, &g, hs, pos, h, cand);
+            // A node whose steps all lie within the factor of the
+            // source's, either way, holds no pair that bounds.
+            let quiet = |k: usize| ranges.hi[k] <= factor * ss && factor * ranges.lo[k] >= ss;
+            tree.candidates_pruned(bnd, &g, hs, pos, h, quiet, cand);
             let mut own_limit = f64::INFINITY;
             for &b in cand.iter() {
                 let b = b as usize;
@@ -238,6 +242,7 @@ pub fn neighbour_limits<B: Boundary>(
     let limit: Vec<AtomicU64> = (0..pos.len())
         .map(|_| AtomicU64::new(f64::INFINITY.to_bits()))
         .collect();
+    let ranges = tree.ranges(step);
     let lower = |i: usize, dt: f64| {
         limit[i].fetch_min(dt.to_bits(), Ordering::Relaxed);
     };
@@ -253,7 +258,10 @@ pub fn neighbour_limits<B: Boundary>(
             h_max = h_max.max(h[a]);
         }
         cand.clear();
-        tree.candidates(bnd, g, h_max, pos, h, cand);
+        // The candidate test below, for a whole node: skipped when every
+        // step in it is within the factor of every member's.
+        let quiet = |k: usize| ranges.hi[k] <= factor * s_min && factor * ranges.lo[k] >= s_max;
+        tree.candidates_pruned(bnd, g, h_max, pos, h, quiet, cand);
         for &b in cand.iter() {
             let b = b as usize;
             let sb = step[b];
@@ -428,5 +436,54 @@ mod tests {
             .iter()
             .enumerate()
             .all(|(i, &l)| i == calm || l == f64::INFINITY));
+    }
+
+    /// Against the definition, pair by pair, on a random set whose steps
+    /// span eight bins in patches (so that whole tree nodes are quiet and
+    /// pruned, and others are not): every bound of one pass, exactly.
+    #[test]
+    fn one_pass_matches_every_pair_of_a_random_set() {
+        let mut rng = crate::problems::Rng::new(5);
+        let n = 2000;
+        let raw: Vec<Vec3> = (0..n)
+            .map(|_| [rng.uniform(), rng.uniform(), rng.uniform()])
+            .collect();
+        let sim_box = SimBox::bounding(&raw);
+        let ids: Vec<u64> = (0..n as u64).collect();
+        let (keys, order) = crate::space::sort_order(&raw, &ids, &sim_box);
+        let pos: Vec<Vec3> = order.iter().map(|&i| raw[i]).collect();
+        let groups = build_groups(&keys, &pos, 16);
+        let h: Vec<f64> = (0..n).map(|_| 0.06 + 0.06 * rng.uniform()).collect();
+        // Steps set by position (smooth patches of bins), with noise in a
+        // few particles.
+        let step: Vec<f64> = pos
+            .iter()
+            .map(|x| {
+                let k = (8.0 * x[0] * x[1]).floor() + if rng.uniform() < 0.05 { 3.0 } else { 0.0 };
+                0.5f64.powf(k)
+            })
+            .collect();
+        let active: Vec<bool> = (0..n).map(|_| rng.uniform() < 0.3).collect();
+        let tree = ScatterTree::build(&groups, &h);
+        let f = 4.0;
+        let got = neighbour_limits(&Open, &pos, &h, &groups, &active, &step, &tree, f);
+        let mut want = vec![f64::INFINITY; n];
+        for a in (0..n).filter(|&a| active[a]) {
+            for b in (0..n).filter(|&b| b != a) {
+                let r2: f64 = (0..3).map(|d| (pos[a][d] - pos[b][d]).powi(2)).sum();
+                if r2 >= h[a].max(h[b]).powi(2) {
+                    continue;
+                }
+                if step[b] > f * step[a] {
+                    want[b] = want[b].min(f * step[a]);
+                }
+                if f * step[b] < step[a] {
+                    want[a] = want[a].min(f * step[b]);
+                }
+            }
+        }
+        assert_eq!(got, want);
+        let bounded = want.iter().filter(|l| l.is_finite()).count();
+        assert!(bounded > 50 && bounded < n / 2, "bounded: {bounded}");
     }
 }

@@ -30,6 +30,14 @@ struct Node {
     right: u32,
 }
 
+/// The smallest and largest of a per-particle value over each node of a
+/// [`ScatterTree`] ([`ScatterTree::ranges`]), indexed by node.
+#[derive(Debug, Clone, Default)]
+pub struct NodeRanges {
+    pub lo: Vec<f64>,
+    pub hi: Vec<f64>,
+}
+
 /// The tree over all groups of a store, with per-node largest H.
 #[derive(Debug, Clone, Default)]
 pub struct ScatterTree {
@@ -122,13 +130,31 @@ impl ScatterTree {
         h: &[f64],
         out: &mut Vec<u32>,
     ) {
+        self.candidates_pruned(bnd, g, g_hmax, pos, h, |_| false, out);
+    }
+
+    /// [`ScatterTree::candidates`] without the particles of every node for
+    /// which `skip(node)` holds (a node of [`NodeRanges`]): the caller's
+    /// proof that none of that node's particles can matter to it. The rest
+    /// come in index order, as from `candidates`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn candidates_pruned<B: Boundary>(
+        &self,
+        bnd: &B,
+        g: &Group,
+        g_hmax: f64,
+        pos: &[Vec3],
+        h: &[f64],
+        skip: impl Fn(usize) -> bool,
+        out: &mut Vec<u32>,
+    ) {
         if !self.nodes.is_empty() {
-            self.visit(bnd, 0, g, g_hmax, pos, h, out);
+            self.visit(bnd, 0, g, g_hmax, pos, h, &skip, out);
         }
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn visit<B: Boundary>(
+    fn visit<B: Boundary, S: Fn(usize) -> bool>(
         &self,
         bnd: &B,
         at: u32,
@@ -136,13 +162,14 @@ impl ScatterTree {
         g_hmax: f64,
         pos: &[Vec3],
         h: &[f64],
+        skip: &S,
         out: &mut Vec<u32>,
     ) {
         let n = &self.nodes[at as usize];
         let c = [0, 1, 2].map(|d| 0.5 * (n.lo[d] + n.hi[d]));
         let w = [0, 1, 2].map(|d| 0.5 * (n.hi[d] - n.lo[d]));
         let reach = g_hmax.max(n.hmax) * (1.0 + 1e-12);
-        if box_gap2(bnd, g.centre, g.half, c, w) >= reach * reach {
+        if box_gap2(bnd, g.centre, g.half, c, w) >= reach * reach || skip(at as usize) {
             return;
         }
         if n.left == u32::MAX {
@@ -155,8 +182,35 @@ impl ScatterTree {
             }
             return;
         }
-        self.visit(bnd, n.left, g, g_hmax, pos, h, out);
-        self.visit(bnd, n.right, g, g_hmax, pos, h, out);
+        self.visit(bnd, n.left, g, g_hmax, pos, h, skip, out);
+        self.visit(bnd, n.right, g, g_hmax, pos, h, skip, out);
+    }
+
+    /// The smallest and largest of `value` (indexed like the store) over
+    /// each node's particles, for [`ScatterTree::candidates_pruned`].
+    pub fn ranges(&self, value: &[f64]) -> NodeRanges {
+        let mut r = NodeRanges {
+            lo: vec![f64::INFINITY; self.nodes.len()],
+            hi: vec![f64::NEG_INFINITY; self.nodes.len()],
+        };
+        // Children come after their parent (the tree is built depth
+        // first), so a reverse sweep meets them first.
+        for at in (0..self.nodes.len()).rev() {
+            let n = &self.nodes[at];
+            let (lo, hi) = if n.left == u32::MAX {
+                let v = &value[self.groups[n.first as usize].range()];
+                v.iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+                        (lo.min(x), hi.max(x))
+                    })
+            } else {
+                let (a, b) = (n.left as usize, n.right as usize);
+                (r.lo[a].min(r.lo[b]), r.hi[a].max(r.hi[b]))
+            };
+            r.lo[at] = lo;
+            r.hi[at] = hi;
+        }
+        r
     }
 
     /// Whether any group lies within `radius` of `x` (box distance): used
@@ -261,5 +315,57 @@ mod tests {
             }
             assert!(pairs > 5 * n, "too few pairs to test: {pairs}");
         }
+    }
+
+    /// A pruned query is the full query less exactly the particles of the
+    /// skipped nodes, in the same order, and the node ranges bound every
+    /// particle below them.
+    #[test]
+    fn pruning_drops_only_the_skipped_nodes() {
+        let mut rng = crate::problems::Rng::new(3);
+        let n = 3000;
+        let raw: Vec<Vec3> = (0..n)
+            .map(|_| [rng.uniform(), rng.uniform(), rng.uniform()])
+            .collect();
+        let sim_box = SimBox::bounding(&raw);
+        let ids: Vec<u64> = (0..n as u64).collect();
+        let (keys, order) = sort_order(&raw, &ids, &sim_box);
+        let p: Vec<Vec3> = order.iter().map(|&i| raw[i]).collect();
+        let h = vec![0.08; n];
+        let v: Vec<f64> = p
+            .iter()
+            .map(|x| (6.0 * x[0]).floor() + 0.1 * x[1])
+            .collect();
+        let groups = build_groups(&keys, &p, 16);
+        let tree = ScatterTree::build(&groups, &h);
+        let r = tree.ranges(&v);
+        assert_eq!(
+            (r.lo[0], r.hi[0]),
+            v.iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (
+                    a.min(x),
+                    b.max(x)
+                ))
+        );
+        // Skip the nodes wholly below 3: exactly the particles with v < 3.
+        let skip = |k: usize| r.hi[k] < 3.0;
+        let (mut all, mut pruned) = (Vec::new(), Vec::new());
+        let mut dropped = 0;
+        for (gi, g) in groups.iter().enumerate() {
+            all.clear();
+            pruned.clear();
+            tree.candidates(&Open, g, tree.group_hmax[gi], &p, &h, &mut all);
+            tree.candidates_pruned(&Open, g, tree.group_hmax[gi], &p, &h, skip, &mut pruned);
+            // Same order, nothing new, nothing needed dropped.
+            let kept: std::collections::HashSet<u32> = pruned.iter().copied().collect();
+            let in_order: Vec<u32> = all.iter().copied().filter(|b| kept.contains(b)).collect();
+            assert_eq!(pruned, in_order);
+            assert_eq!(kept.len(), pruned.len());
+            for &b in &all {
+                assert!(kept.contains(&b) || v[b as usize] < 3.0, "{b} was needed");
+            }
+            dropped += all.len() - pruned.len();
+        }
+        assert!(dropped > 0, "nothing pruned");
     }
 }
