@@ -56,7 +56,10 @@ pub const TABLE_INTERVALS: usize = 2048;
 const QUADRATURE_POINTS: usize = 8;
 
 /// Per node: G, G', Φ, Φ', D, D'.
-type Row = [f64; 6];
+type Row = [f64; TABLE_ROW];
+
+/// Values per table row ([`SofteningTable::flat_rows`]).
+pub const TABLE_ROW: usize = 6;
 
 /// The tabulated shapes of one kernel.
 #[derive(Debug)]
@@ -164,6 +167,13 @@ impl SofteningTable {
         let h01 = s * s * (3.0 - 2.0 * s);
         let h11 = -s * s * s1;
         h00 * r0[col] + h10 * h * r0[col + 1] + h01 * r1[col] + h11 * h * r1[col + 1]
+    }
+
+    /// The table's rows, flat: row i (q = i / [`TABLE_INTERVALS`]) holds
+    /// G, G', Φ, Φ', D, D' at [`TABLE_ROW`] × i + 0..6 (for vector code
+    /// that interpolates as [`SofteningTable::force_shape`] does).
+    pub fn flat_rows(&self) -> &[f64] {
+        self.rows.as_flattened()
     }
 
     /// G(q) = m(q)/q³.
