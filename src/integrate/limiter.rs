@@ -440,7 +440,8 @@ mod tests {
 
     /// Against the definition, pair by pair, on a random set whose steps
     /// span eight bins in patches (so that whole tree nodes are quiet and
-    /// pruned, and others are not): every bound of one pass, exactly.
+    /// pruned, and others are not): every bound of one pass, then the
+    /// settled bounds and steps, exactly.
     #[test]
     fn one_pass_matches_every_pair_of_a_random_set() {
         let mut rng = crate::problems::Rng::new(5);
@@ -467,13 +468,13 @@ mod tests {
         let tree = ScatterTree::build(&groups, &h);
         let f = 4.0;
         let got = neighbour_limits(&Open, &pos, &h, &groups, &active, &step, &tree, f);
+        let near = |a: usize, b: usize| {
+            let r2: f64 = (0..3).map(|d| (pos[a][d] - pos[b][d]).powi(2)).sum();
+            r2 < h[a].max(h[b]).powi(2)
+        };
         let mut want = vec![f64::INFINITY; n];
         for a in (0..n).filter(|&a| active[a]) {
-            for b in (0..n).filter(|&b| b != a) {
-                let r2: f64 = (0..3).map(|d| (pos[a][d] - pos[b][d]).powi(2)).sum();
-                if r2 >= h[a].max(h[b]).powi(2) {
-                    continue;
-                }
+            for b in (0..n).filter(|&b| b != a && near(a, b)) {
                 if step[b] > f * step[a] {
                     want[b] = want[b].min(f * step[a]);
                 }
@@ -485,5 +486,65 @@ mod tests {
         assert_eq!(got, want);
         let bounded = want.iter().filter(|l| l.is_finite()).count();
         assert!(bounded > 50 && bounded < n / 2, "bounded: {bounded}");
+
+        // The settled bounds (the later passes, pruned too) against the
+        // passes of the module doc, pair by pair: from every particle
+        // whose step the last pass shortened, with its shortened step.
+        let (mut want_step, mut want_bound, mut limit) =
+            (step.clone(), vec![f64::INFINITY; n], want);
+        let mut later_passes = 0;
+        loop {
+            let mut sources = Vec::new();
+            for i in 0..n {
+                want_bound[i] = want_bound[i].min(limit[i]);
+                if limit[i] < want_step[i] {
+                    want_step[i] = limit[i];
+                    sources.push(i);
+                }
+            }
+            if sources.is_empty() {
+                break;
+            }
+            later_passes += 1;
+            limit = vec![f64::INFINITY; n];
+            for &a in &sources {
+                for b in (0..n).filter(|&b| b != a && near(a, b)) {
+                    if want_step[b] > f * want_step[a] {
+                        limit[b] = limit[b].min(f * want_step[a]);
+                    }
+                    if f * want_step[b] < want_step[a] {
+                        limit[a] = limit[a].min(f * want_step[b]);
+                    }
+                }
+            }
+        }
+        assert!(later_passes >= 2, "later passes: {later_passes}");
+        let mut got_step = step.clone();
+        let got_bound = settled_limits(
+            &Open,
+            &pos,
+            &h,
+            &groups,
+            0..n,
+            &active,
+            &mut got_step,
+            &tree,
+            f,
+            &mut Alone,
+        );
+        assert_eq!(got_bound, want_bound);
+        assert_eq!(got_step, want_step);
+        // Every pair with an active or shortened member ends within the
+        // factor (the set's noisy inactive pairs start outside it, and
+        // nothing moves them).
+        let touched = |a: usize| active[a] || got_step[a] != step[a];
+        for a in (0..n).filter(|&a| touched(a)) {
+            for b in (0..n).filter(|&b| b != a && near(a, b)) {
+                assert!(
+                    got_step[a] <= f * got_step[b] && got_step[b] <= f * got_step[a],
+                    "{a} and {b} out of the factor"
+                );
+            }
+        }
     }
 }
