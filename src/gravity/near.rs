@@ -311,5 +311,7 @@ mod tests {
                 assert_eq!(bits(&p0), bits(&p1), "φ, {n} pairs");
             }
         }
+        #[cfg(not(target_arch = "x86_64"))]
+        eprintln!("skipped: the AVX2 factors exist on x86-64 only");
     }
 }

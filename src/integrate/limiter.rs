@@ -443,7 +443,7 @@ mod tests {
     /// pruned, and others are not): every bound of one pass, then the
     /// settled bounds and steps, exactly.
     #[test]
-    fn one_pass_matches_every_pair_of_a_random_set() {
+    fn a_random_set_matches_the_passes_pair_by_pair() {
         let mut rng = crate::problems::Rng::new(5);
         let n = 2000;
         let raw: Vec<Vec3> = (0..n)

@@ -34,7 +34,9 @@ struct Node {
 /// [`ScatterTree`] ([`ScatterTree::ranges`]), indexed by node.
 #[derive(Debug, Clone, Default)]
 pub struct NodeRanges {
+    /// Smallest value under each node.
     pub lo: Vec<f64>,
+    /// Largest value under each node.
     pub hi: Vec<f64>,
 }
 
@@ -317,9 +319,9 @@ mod tests {
         }
     }
 
-    /// A pruned query is the full query less exactly the particles of the
-    /// skipped nodes, in the same order, and the node ranges bound every
-    /// particle below them.
+    /// A pruned query is the full query less particles of skipped nodes
+    /// only (every particle a skipped node cannot hold is kept), in the
+    /// same order; the root's range is the whole set's.
     #[test]
     fn pruning_drops_only_the_skipped_nodes() {
         let mut rng = crate::problems::Rng::new(3);
