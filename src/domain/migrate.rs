@@ -17,13 +17,15 @@ pub struct Migration {
 /// Sends each particle whose key (`keys[i]`, aligned with `parts`) another
 /// rank owns to that rank. Returns this rank's particles afterwards, the
 /// ones it kept first (in their order) and then those received, by source
-/// rank; the caller restores key order.
+/// rank, and the keys of the kept ones (the first of them, in order; the
+/// received ones' keys the caller computes); the caller restores key
+/// order.
 pub fn migrate(
     comm: &Comm,
     parts: Particles,
     keys: &[u64],
     split: &KeySplit,
-) -> (Particles, Migration) {
+) -> (Particles, Vec<u64>, Migration) {
     let me = comm.rank();
     let mut send = vec![Vec::new(); comm.size()];
     let mut keep = Vec::with_capacity(parts.len());
@@ -37,8 +39,9 @@ pub fn migrate(
     }
     let sent = (parts.len() - keep.len()) as u64;
     if comm.size() == 1 {
-        return (parts, Migration::default());
+        return (parts, keys.to_vec(), Migration::default());
     }
+    let kept_keys = keep.iter().map(|&i| keys[i]).collect();
     let mut out = parts.select(&keep);
     drop(parts);
     let received = comm.all_to_all_u64(&send);
@@ -49,6 +52,7 @@ pub fn migrate(
     }
     (
         out,
+        kept_keys,
         Migration {
             sent,
             received: n_in as u64,

@@ -11,11 +11,12 @@
 //! lanes. At the same setting this is about twice as accurate as the
 //! per-target walk and faster (`consph bench gravity`).
 
-use super::lanes::{Mask, Wide, V4};
+use super::lanes::{Wide, V4};
 #[cfg(target_arch = "x86_64")]
 use super::lanes::{Xmm2, Ymm};
 use super::multipole::{far_field, Quadrupole};
 use super::near::Near;
+use super::newtonian::{newtonian_lanes, ParticleBlock};
 use super::octree::Octree;
 use super::target_box::{cut_boxes, TargetBox};
 use super::walk::{Field, Opening};
@@ -38,16 +39,6 @@ struct NodeBlock {
     mass: V4,
     /// The quadrupoles, component by component ([xx, yy, zz, xy, xz, yz]).
     quad: [V4; 6],
-}
-
-/// [`LANES`] consecutive entries of the particle list, laid out like
-/// [`NodeBlock`].
-#[derive(Clone, Copy, Default)]
-struct ParticleBlock {
-    x: [V4; 3],
-    m: V4,
-    eps: V4,
-    index: [usize; LANES],
 }
 
 /// What one group's walk found: the accepted nodes' moments and the
@@ -242,50 +233,14 @@ impl Lists {
     }
 
     /// The Newtonian pairs of the particle list at x with softening `eps`
-    /// (a/G, φ/G), lanes as in [`Lists::far`], without branches: a pair
-    /// inside either softening, or the target `me` itself, weighs 0 here
-    /// and its list position goes to `near` (in list order).
+    /// (a/G, φ/G), lanes as in [`Lists::far`]; the pairs inside either
+    /// softening, and the target `me` itself, go to `near`
+    /// ([`newtonian_lanes`]).
     #[inline(always)]
     fn newtonian(&self, x: Vec3, eps: f64, me: usize, near: &mut Vec<u32>) -> (Vec3, f64) {
-        let mut acc = [V4::default(); 3];
-        let mut phi = V4::default();
-        near.clear();
-        let (zero, one, eps) = (V4::splat(0.0), V4::splat(1.0), V4::splat(eps));
-        let xs = [V4::splat(x[0]), V4::splat(x[1]), V4::splat(x[2])];
-        for (k, b) in self.particles.iter().enumerate() {
-            let d = [xs[0] - b.x[0], xs[1] - b.x[1], xs[2] - b.x[2]];
-            let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            let reach = eps.max(b.eps);
-            let is_near = r2.lt(reach * reach) | Mask::equal(&b.index, me);
-            let (w, r2) = (is_near.select(zero, b.m), is_near.select(one, r2));
-            let inv = one / r2.sqrt();
-            let mg = w * inv * inv * inv;
-            let p = -w * inv;
-            // The last block's unused lanes are left out, and a partial
-            // block sums into lane 0.
-            let used = (self.n_particles - k * LANES).min(LANES);
-            let mut bits = is_near.bits();
-            if used == LANES {
-                for c in 0..3 {
-                    acc[c] = acc[c] - mg * d[c];
-                }
-                phi = phi + p;
-            } else {
-                bits &= (1 << used) - 1;
-                for l in 0..used {
-                    for c in 0..3 {
-                        acc[c].0[0] -= mg.0[l] * d[c].0[l];
-                    }
-                    phi.0[0] += p.0[l];
-                }
-            }
-            while bits != 0 {
-                let l = bits.trailing_zeros() as usize;
-                near.push((k * LANES + l) as u32);
-                bits &= bits - 1;
-            }
-        }
-        lane_sums(acc, phi)
+        let [a0, a1, a2, phi] =
+            newtonian_lanes(&self.particles, self.n_particles, x, eps, me, near);
+        lane_sums([a0, a1, a2], phi)
     }
 
     /// The field (a/G, φ/G) of the lists at target x with softening `eps`,
@@ -306,14 +261,12 @@ impl Lists {
             acc[c] += a[c];
         }
         phi += p;
-        near.clear();
+        near.clear(near.list.len());
         for i in 0..near.list.len() {
             let j = near.list[i] as usize;
             let (b, l) = (&self.particles[j / LANES], j % LANES);
-            if b.index[l] != me {
-                let d = [x[0] - b.x[0].0[l], x[1] - b.x[1].0[l], x[2] - b.x[2].0[l]];
-                near.push(d, b.eps.0[l], b.m.0[l]);
-            }
+            let d = [x[0] - b.x[0].0[l], x[1] - b.x[1].0[l], x[2] - b.x[2].0[l]];
+            near.push(d, b.eps.0[l], b.m.0[l], b.index[l] != me);
         }
         near.add_to(soft, eps, &mut acc, &mut phi);
         (acc, phi)

@@ -177,6 +177,63 @@ impl Wide for V4 {
     }
 }
 
+/// The lane masks of the group walk's Newtonian pass, for the widths it
+/// is compiled in ([`V4`], and [`Ymm`] with AVX2). A mask is a vector
+/// whose lanes are all ones (true) or zero (false).
+pub trait Masked: Wide {
+    /// self < o lane by lane (false where either is NaN).
+    fn lt(self, o: Self) -> Self;
+    /// The lanes where either mask is set.
+    fn or(self, o: Self) -> Self;
+    /// The lanes where `a` equals `b`.
+    fn equal(a: &[usize; LANES], b: usize) -> Self;
+    /// `yes` where the mask `self` is set, else `no`, bit for bit.
+    fn select(self, yes: Self, no: Self) -> Self;
+    /// The set lanes of a mask as bits (lane l is bit l).
+    fn bits(self) -> u32;
+    /// The larger of two lanes that are not NaN (`f64::max` there).
+    fn max(self, o: Self) -> Self;
+}
+
+/// A mask held as the bit patterns of f64 lanes.
+#[inline(always)]
+fn mask_of(m: Mask) -> V4 {
+    V4(m.0.map(f64::from_bits))
+}
+
+/// The [`Mask`] of f64 lanes' bit patterns.
+#[inline(always)]
+fn mask_from(v: V4) -> Mask {
+    Mask(v.0.map(f64::to_bits))
+}
+
+impl Masked for V4 {
+    #[inline(always)]
+    fn lt(self, o: V4) -> V4 {
+        mask_of(V4::lt(self, o))
+    }
+    #[inline(always)]
+    fn or(self, o: V4) -> V4 {
+        mask_of(mask_from(self) | mask_from(o))
+    }
+    #[inline(always)]
+    fn equal(a: &[usize; LANES], b: usize) -> V4 {
+        mask_of(Mask::equal(a, b))
+    }
+    #[inline(always)]
+    fn select(self, yes: V4, no: V4) -> V4 {
+        mask_from(self).select(yes, no)
+    }
+    #[inline(always)]
+    fn bits(self) -> u32 {
+        mask_from(self).bits()
+    }
+    #[inline(always)]
+    fn max(self, o: V4) -> V4 {
+        V4::max(self, o)
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 pub use x86::{Xmm2, Ymm};
 
@@ -279,6 +336,47 @@ mod x86 {
         fn sqrt(self) -> Ymm {
             // SAFETY: as for the operations above.
             unsafe { Ymm(_mm256_sqrt_pd(self.0)) }
+        }
+    }
+
+    impl super::Masked for Ymm {
+        #[inline(always)]
+        fn lt(self, o: Ymm) -> Ymm {
+            // SAFETY: as for the operations above. Ordered and quiet: false
+            // where either lane is NaN, as `<` is.
+            unsafe { Ymm(_mm256_cmp_pd::<_CMP_LT_OQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn or(self, o: Ymm) -> Ymm {
+            // SAFETY: as for the operations above.
+            unsafe { Ymm(_mm256_or_pd(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn equal(a: &[usize; super::LANES], b: usize) -> Ymm {
+            // SAFETY: as for the operations above; [usize; 4] is 32 bytes
+            // (x86-64), read unaligned.
+            unsafe {
+                let a = _mm256_loadu_si256(a.as_ptr() as *const __m256i);
+                let e = _mm256_cmpeq_epi64(a, _mm256_set1_epi64x(b as i64));
+                Ymm(_mm256_castsi256_pd(e))
+            }
+        }
+        #[inline(always)]
+        fn select(self, yes: Ymm, no: Ymm) -> Ymm {
+            // SAFETY: as for the operations above. A mask's lanes are all
+            // ones or zero, so the blend by sign bit is the bitwise select.
+            unsafe { Ymm(_mm256_blendv_pd(no.0, yes.0, self.0)) }
+        }
+        #[inline(always)]
+        fn bits(self) -> u32 {
+            // SAFETY: as for the operations above.
+            unsafe { _mm256_movemask_pd(self.0) as u32 }
+        }
+        #[inline(always)]
+        fn max(self, o: Ymm) -> Ymm {
+            // SAFETY: as for the operations above. For lanes that are not
+            // NaN, `maxpd` is `f64::max` (equal lanes are equal values).
+            unsafe { Ymm(_mm256_max_pd(self.0, o.0)) }
         }
     }
 }

@@ -18,6 +18,7 @@
 //!   opening criterion, parallel over targets;
 //! * [`group_walk`]: the walk the run uses, once per group of targets;
 //! * [`lanes`]: four f64 lanes as one value, for the group walk's sums;
+//! * `newtonian`: the group walk's Newtonian pairs, without branches;
 //! * `near`: the group walk's softened pairs as a dense pass;
 //! * [`target_box`]: the boxes that describe a set of targets (a cut
 //!   through a tree) and the opening test made conservative over a box;
@@ -40,6 +41,7 @@ pub mod group_walk;
 pub mod lanes;
 pub mod multipole;
 mod near;
+mod newtonian;
 pub mod octree;
 pub mod params;
 pub mod target_box;

@@ -18,8 +18,11 @@ pub(super) struct Near {
     /// List positions of the pairs inside a softening, and of the target
     /// itself, in list order (filled by the Newtonian pass).
     pub list: Vec<u32>,
+    /// Pairs held (the first `n` entries of the arrays below).
+    n: usize,
     /// Separation target − source.
     d: [Vec<f64>; 3],
+    /// |d|² as written, |d| once [`Near::add_to`] takes the root.
     r: Vec<f64>,
     /// The source's softening and mass.
     eps: Vec<f64>,
@@ -36,28 +39,34 @@ fn pick(c: bool, yes: f64, no: f64) -> f64 {
 }
 
 impl Near {
-    /// Starts a target's pairs.
+    /// Starts a target's pairs, with room for `room` of them.
     #[inline(always)]
-    pub fn clear(&mut self) {
-        for d in &mut self.d {
-            d.clear();
+    pub fn clear(&mut self, room: usize) {
+        self.n = 0;
+        if self.r.len() < room {
+            for d in &mut self.d {
+                d.resize(room, 0.0);
+            }
+            for v in [&mut self.r, &mut self.eps, &mut self.m] {
+                v.resize(room, 0.0);
+            }
         }
-        self.r.clear();
-        self.eps.clear();
-        self.m.clear();
     }
 
-    /// Adds a pair: separation `d` (target − source), source softening and
-    /// mass.
+    /// Writes a pair in the next place: separation `d` (target − source),
+    /// source softening and mass. It is kept only when `keep` (without a
+    /// branch: a pair not kept is overwritten by the next one). At most
+    /// the `room` of [`Near::clear`] pairs may be written.
     #[inline(always)]
-    pub fn push(&mut self, d: Vec3, eps: f64, m: f64) {
+    pub fn push(&mut self, d: Vec3, eps: f64, m: f64, keep: bool) {
+        let k = self.n;
         for c in 0..3 {
-            self.d[c].push(d[c]);
+            self.d[c][k] = d[c];
         }
-        self.r
-            .push((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt());
-        self.eps.push(eps);
-        self.m.push(m);
+        self.r[k] = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        self.eps[k] = eps;
+        self.m[k] = m;
+        self.n += keep as usize;
     }
 
     /// The pairs' field at a target of softening `eps` (a/G, φ/G), added
@@ -70,7 +79,12 @@ impl Near {
         acc: &mut Vec3,
         phi: &mut f64,
     ) {
-        let n = self.r.len();
+        let n = self.n;
+        // The roots in one pass, which the compiler vectorises (a root is
+        // correctly rounded in any width).
+        for r in &mut self.r[..n] {
+            *r = r.sqrt();
+        }
         let t = soft.table();
         self.g.resize(n, 0.0);
         self.p.resize(n, 0.0);
@@ -265,8 +279,8 @@ mod tests {
             (1e-7, 0.05, 0.05),
         ] {
             let (g, p) = soft.pair(r, eps_a, eps_b);
-            near.clear();
-            near.push([r, 0.0, 0.0], eps_b, 1.5);
+            near.clear(1);
+            near.push([r, 0.0, 0.0], eps_b, 1.5, true);
             let (mut acc, mut phi) = ([0.0; 3], 0.0);
             near.add_to(soft, eps_a, &mut acc, &mut phi);
             let want = (0.0 - (1.5 * g) * r, 0.0 + 1.5 * p);

@@ -83,6 +83,7 @@ impl TargetBox {
 
     /// True when some target in the box might open `node` in its walk
     /// ([`super::walk`]'s three tests, made conservative over the box).
+    #[inline]
     pub(super) fn may_open(&self, node: &Node, opening: Opening, g_const: f64) -> bool {
         if self.distance2_to_cube(node.centre, BOX_ENLARGEMENT * node.half) == 0.0 {
             return true;

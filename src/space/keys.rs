@@ -103,7 +103,14 @@ pub fn curve_key(p: Vec3, sim_box: &SimBox) -> u64 {
 /// (key, ID).
 pub fn sort_order(pos: &[Vec3], ids: &[u64], sim_box: &SimBox) -> (Vec<u64>, Vec<usize>) {
     let keys: Vec<u64> = pos.par_iter().map(|&p| curve_key(p, sim_box)).collect();
-    let mut order: Vec<usize> = (0..pos.len()).collect();
+    sort_by_keys(&keys, ids)
+}
+
+/// [`sort_order`] from keys already computed (`keys[i]` the curve key of
+/// particle i).
+pub fn sort_by_keys(keys: &[u64], ids: &[u64]) -> (Vec<u64>, Vec<usize>) {
+    assert_eq!(keys.len(), ids.len(), "sort_by_keys: one key per ID");
+    let mut order: Vec<usize> = (0..keys.len()).collect();
     order.par_sort_unstable_by_key(|&i| (keys[i], ids[i]));
     let sorted = order.iter().map(|&i| keys[i]).collect();
     (sorted, order)

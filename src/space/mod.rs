@@ -11,4 +11,4 @@ mod keys;
 
 pub use boundary::{extremes, Boundary, Open, Periodic, SimBox};
 pub use groups::{build_groups, chunk_groups, refit_groups, Group};
-pub use keys::{curve_key, sort_order, KEY_BITS};
+pub use keys::{curve_key, sort_by_keys, sort_order, KEY_BITS};

@@ -22,8 +22,9 @@ use crate::kernel::Kernel;
 use crate::particles::check_coincident;
 use crate::particles::Particles;
 use crate::space::Boundary;
-use crate::space::{build_groups, chunk_groups, curve_key, refit_groups, sort_order};
+use crate::space::{build_groups, chunk_groups, curve_key, refit_groups};
 use crate::space::{extremes, SimBox};
+use crate::space::{sort_by_keys, sort_order};
 use crate::Result;
 use rayon::prelude::*;
 
@@ -90,9 +91,14 @@ fn decompose<B>(cx: &Ctx<'_, B>, st: &mut State) -> Result<()> {
             .collect();
         st.split = balanced_split(cx.comm, &keys, &weights);
     }
-    let (mut locals, moved) = migrate(cx.comm, locals, &keys, &st.split);
+    let (mut locals, mut keys, moved) = migrate(cx.comm, locals, &keys, &st.split);
     st.scratch.traffic.migrated = moved.sent;
-    let (keys, order) = sort_order(&locals.pos, &locals.id, &sim_box);
+    // The kept particles' keys travel through the migration; only the
+    // received ones' are computed (the same function of the same
+    // position, so the same keys).
+    let received = &locals.pos[keys.len()..];
+    keys.par_extend(received.par_iter().map(|&x| curve_key(x, &sim_box)));
+    let (keys, order) = sort_by_keys(&keys, &locals.id);
     locals.permute(&order);
     check_coincident(&locals.pos, &locals.id, &keys)?;
     let size = cx.plan.loaded.scene.sph.group_size;
