@@ -175,13 +175,19 @@ impl ScatterTree {
             return;
         }
         if n.left == u32::MAX {
-            let leaf = &self.groups[n.first as usize];
-            for b in leaf.range() {
+            // Every member is written and the length moves past the kept
+            // ones only: no branch on the test, which a collapse's mixed H
+            // makes unpredictable.
+            let leaf = self.groups[n.first as usize].range();
+            let start = out.len();
+            out.resize(start + leaf.len(), 0);
+            let mut k = start;
+            for b in leaf {
                 let r = g_hmax.max(h[b]) * (1.0 + 1e-12);
-                if box_gap2(bnd, g.centre, g.half, pos[b], [0.0; 3]) < r * r {
-                    out.push(b as u32);
-                }
+                out[k] = b as u32;
+                k += (box_gap2(bnd, g.centre, g.half, pos[b], [0.0; 3]) < r * r) as usize;
             }
+            out.truncate(k);
             return;
         }
         self.visit(bnd, n.left, g, g_hmax, pos, h, skip, out);
