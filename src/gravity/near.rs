@@ -292,6 +292,30 @@ mod tests {
         }
     }
 
+    /// A pair written with `keep` false leaves nothing behind: the next
+    /// pair takes its place, and the sum is that of the kept pairs alone.
+    #[test]
+    fn a_pair_not_kept_is_overwritten() {
+        let soft = Softening::<WendlandC4>::new();
+        let sum = |pairs: &[(f64, bool)]| {
+            let mut near = Near::default();
+            near.clear(pairs.len());
+            for &(r, keep) in pairs {
+                near.push([r, 0.5 * r, 0.0], 0.2, 1.5, keep);
+            }
+            let (mut acc, mut phi) = ([0.0; 3], 0.0);
+            near.add_to(soft, 0.1, &mut acc, &mut phi);
+            (acc, phi)
+        };
+        let kept = sum(&[(0.05, true), (0.12, true)]);
+        assert_eq!(
+            sum(&[(0.0, false), (0.05, true), (0.3, false), (0.12, true)]),
+            kept
+        );
+        assert_eq!(sum(&[(0.05, true), (0.12, true), (0.01, false)]), kept);
+        assert_ne!(sum(&[(0.05, true), (0.12, true), (0.01, true)]), kept);
+    }
+
     /// The AVX2 factors are the scalar ones to the bit, lane by lane and in
     /// the scalar tail: inside one, both or neither softening, on the
     /// boundaries, at q = 0 and near the table's last interval.
