@@ -5,7 +5,7 @@
 //! `crate::simd::best`, two SSE2 halves otherwise) and the bits are those
 //! of the scalar code lane by lane.
 
-use std::ops::{Add, BitOr, Div, Mul, Neg, Sub};
+use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// Lanes per value.
 pub const LANES: usize = 4;
@@ -14,11 +14,6 @@ pub const LANES: usize = 4;
 #[derive(Clone, Copy, Default, Debug, PartialEq)]
 #[repr(C, align(32))]
 pub struct V4(pub [f64; LANES]);
-
-/// A lane mask: all ones where true, zero where false.
-#[derive(Clone, Copy, Default, Debug, PartialEq)]
-#[repr(C, align(32))]
-pub struct Mask(pub [u64; LANES]);
 
 macro_rules! lanewise {
     ($trait:ident, $f:ident, $op:tt) => {
@@ -53,18 +48,6 @@ impl Neg for V4 {
     }
 }
 
-impl BitOr for Mask {
-    type Output = Mask;
-    #[inline(always)]
-    fn bitor(self, o: Mask) -> Mask {
-        let mut r = [0; LANES];
-        for l in 0..LANES {
-            r[l] = self.0[l] | o.0[l];
-        }
-        Mask(r)
-    }
-}
-
 impl V4 {
     /// The same value in every lane.
     #[inline(always)]
@@ -90,49 +73,6 @@ impl V4 {
             r[l] = self.0[l].max(o.0[l]);
         }
         V4(r)
-    }
-
-    /// self < o lane by lane.
-    #[inline(always)]
-    pub fn lt(self, o: V4) -> Mask {
-        let mut r = [0; LANES];
-        for l in 0..LANES {
-            r[l] = if self.0[l] < o.0[l] { !0 } else { 0 };
-        }
-        Mask(r)
-    }
-}
-
-impl Mask {
-    /// a == b lane by lane.
-    #[inline(always)]
-    pub fn equal(a: &[usize; LANES], b: usize) -> Mask {
-        let mut r = [0; LANES];
-        for l in 0..LANES {
-            r[l] = if a[l] == b { !0 } else { 0 };
-        }
-        Mask(r)
-    }
-
-    /// `yes` where the mask is set, else `no`, bit for bit.
-    #[inline(always)]
-    pub fn select(self, yes: V4, no: V4) -> V4 {
-        let mut r = [0.0; LANES];
-        for l in 0..LANES {
-            let m = self.0[l];
-            r[l] = f64::from_bits((yes.0[l].to_bits() & m) | (no.0[l].to_bits() & !m));
-        }
-        V4(r)
-    }
-
-    /// The set lanes as bits (lane l is bit l).
-    #[inline(always)]
-    pub fn bits(self) -> u32 {
-        let mut b = 0;
-        for l in 0..LANES {
-            b |= ((self.0[l] & 1) as u32) << l;
-        }
-        b
     }
 }
 
@@ -195,38 +135,44 @@ pub trait Masked: Wide {
     fn max(self, o: Self) -> Self;
 }
 
-/// A mask held as the bit patterns of f64 lanes.
+/// The mask of the lanes where `f` holds: all ones or zero, as the bit
+/// patterns of f64 lanes.
 #[inline(always)]
-fn mask_of(m: Mask) -> V4 {
-    V4(m.0.map(f64::from_bits))
-}
-
-/// The [`Mask`] of f64 lanes' bit patterns.
-#[inline(always)]
-fn mask_from(v: V4) -> Mask {
-    Mask(v.0.map(f64::to_bits))
+fn lanes_where(f: impl Fn(usize) -> bool) -> V4 {
+    V4(std::array::from_fn(|l| {
+        f64::from_bits(if f(l) { !0 } else { 0 })
+    }))
 }
 
 impl Masked for V4 {
     #[inline(always)]
     fn lt(self, o: V4) -> V4 {
-        mask_of(V4::lt(self, o))
+        lanes_where(|l| self.0[l] < o.0[l])
     }
     #[inline(always)]
     fn or(self, o: V4) -> V4 {
-        mask_of(mask_from(self) | mask_from(o))
+        V4(std::array::from_fn(|l| {
+            f64::from_bits(self.0[l].to_bits() | o.0[l].to_bits())
+        }))
     }
     #[inline(always)]
     fn equal(a: &[usize; LANES], b: usize) -> V4 {
-        mask_of(Mask::equal(a, b))
+        lanes_where(|l| a[l] == b)
     }
     #[inline(always)]
     fn select(self, yes: V4, no: V4) -> V4 {
-        mask_from(self).select(yes, no)
+        V4(std::array::from_fn(|l| {
+            let m = self.0[l].to_bits();
+            f64::from_bits((yes.0[l].to_bits() & m) | (no.0[l].to_bits() & !m))
+        }))
     }
     #[inline(always)]
     fn bits(self) -> u32 {
-        mask_from(self).bits()
+        let mut b = 0;
+        for l in 0..LANES {
+            b |= ((self.0[l].to_bits() & 1) as u32) << l;
+        }
+        b
     }
     #[inline(always)]
     fn max(self, o: V4) -> V4 {
@@ -393,7 +339,7 @@ mod tests {
         for _ in 0..1000 {
             let mut v = || V4(std::array::from_fn(|_| (rng.uniform() - 0.3) * 1e3));
             let (a, b) = (v(), v());
-            let m = a.lt(b);
+            let m = Masked::lt(a, b);
             let each = |f: &dyn Fn(f64, f64) -> f64| V4(std::array::from_fn(|l| f(a.0[l], b.0[l])));
             assert_eq!(a + b, each(&|x, y| x + y));
             assert_eq!(a - b, each(&|x, y| x - y));
@@ -408,7 +354,8 @@ mod tests {
                 .map(|l| 1 << l)
                 .sum();
             assert_eq!(m.bits(), bits);
-            assert_eq!((m | Mask::equal(&[3, 1, 3, 0], 3)).bits(), bits | 0b101);
+            let three = <V4 as Masked>::equal(&[3, 1, 3, 0], 3);
+            assert_eq!(m.or(three).bits(), bits | 0b101);
         }
     }
 }

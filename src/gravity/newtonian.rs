@@ -68,18 +68,9 @@ fn push_near(near: &mut Vec<u32>, k: usize, bits: u32) {
     const _: () = assert!(LANES == 4, "SET_LANES is written for four lanes");
     let bits = (bits & 0b1111) as usize;
     let base = (k * LANES) as u32;
-    near.reserve(LANES);
     let len = near.len();
-    let lanes = &SET_LANES[bits];
-    // SAFETY: `reserve` made room for LANES more entries past `len`; the
-    // length then covers only the bits.count_ones() ≤ LANES written first.
-    unsafe {
-        let out = near.as_mut_ptr().add(len);
-        for (l, &lane) in lanes.iter().enumerate() {
-            out.add(l).write(base + lane);
-        }
-        near.set_len(len + bits.count_ones() as usize);
-    }
+    near.extend_from_slice(&SET_LANES[bits].map(|lane| base + lane));
+    near.truncate(len + bits.count_ones() as usize);
 }
 
 /// The Newtonian pass over whole particle blocks, lane by lane (list
