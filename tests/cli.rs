@@ -192,47 +192,95 @@ fn failed_write_leaves_no_partial_snapshot() {
     assert_eq!(std::fs::read(&out).unwrap(), b"in the way");
 }
 
+/// Every build of the pair loops (baseline SSE2, AVX2, AVX-512) gives the
+/// same bits: a Sod tube (periodic, viscosity with Balsara, conduction)
+/// and an Evrard sphere (tree gravity, adaptive softening and its ζ sums)
+/// over several steps, every field of the last snapshot compared. Levels
+/// this CPU lacks fall back to the widest it has (the comparison is then
+/// partly with itself, and says so).
 #[test]
-fn avx2_and_baseline_loops_give_the_same_bits() {
-    // Without AVX2 both runs take the baseline loops: nothing to compare.
+fn every_simd_level_gives_the_same_bits() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     #[cfg(target_arch = "x86_64")]
-    let has_avx2 = std::arch::is_x86_feature_detected!("avx2");
+    let wide = {
+        use std::arch::is_x86_feature_detected as has;
+        let avx512 = has!("avx512f") && has!("avx512vl") && has!("avx512dq") && has!("avx512bw");
+        [has!("avx2"), has!("avx2") && avx512]
+    };
     #[cfg(not(target_arch = "x86_64"))]
-    let has_avx2 = false;
-    if !has_avx2 {
-        eprintln!(
-            "skipped: avx2_and_baseline_loops_give_the_same_bits, because this CPU has no \
-             AVX2 (CONSPH_SIMD=auto would run the baseline loops too, comparing baseline \
-             with baseline)"
-        );
-        return;
+    let wide = [false, false];
+    for (level, has) in ["avx2", "avx512"].iter().zip(wide) {
+        if !has {
+            eprintln!("note: this CPU has no {level}: that level runs the next narrower build");
+        }
     }
     let d = scratch("simd");
-    let s = scene(&d, &small_scene("random", 6000, 128));
-    let mut snaps = Vec::new();
-    for simd in ["baseline", "auto"] {
-        let out = d.join(format!("out-{simd}"));
-        let mut c = consph();
-        c.args([
-            "run",
-            s.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--threads",
-            "1",
-        ])
-        .env("CONSPH_SIMD", simd);
-        let o = output(c);
-        assert!(o.status.success(), "{}", stderr(&o));
-        snaps.push(out.join("snapshot_0000.hdf5"));
-    }
-    for name in ["Density", "SmoothingLength", "PartitionOfUnity"] {
-        let key = format!("PartType0/{name}");
-        assert_eq!(
-            read_f64(&snaps[0], &key),
-            read_f64(&snaps[1], &key),
-            "{name}"
-        );
+    let cases: [(&str, &[&str], &str); 2] = [
+        (
+            "sod",
+            &[
+                "initial_conditions.n_particles=9216",
+                "time.end=0.05",
+                "output.snapshot_times=[]",
+            ],
+            "snapshot_0001.hdf5",
+        ),
+        (
+            "evrard",
+            &[
+                "initial_conditions.n_particles=4000",
+                "time.end=0.3",
+                "output.snapshot_times=[]",
+            ],
+            "snapshot_0001.hdf5",
+        ),
+    ];
+    for (problem, sets, last) in cases {
+        let scene = root.join("problems").join(format!("{problem}.toml"));
+        let mut snaps = Vec::new();
+        for simd in ["baseline", "avx2", "avx512"] {
+            let out = d.join(format!("{problem}-{simd}"));
+            let mut c = consph();
+            c.args([
+                "run",
+                scene.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .args(["--threads", "1", "-q"]);
+            for s in sets {
+                c.args(["--set", s]);
+            }
+            c.env("CONSPH_SIMD", simd);
+            let o = output(c);
+            assert!(o.status.success(), "{problem} {simd}: {}", stderr(&o));
+            snaps.push(out.join(last));
+        }
+        for name in [
+            "Coordinates",
+            "Velocities",
+            "InternalEnergy",
+            "Density",
+            "SmoothingLength",
+            "PartitionOfUnity",
+            "Pressure",
+        ] {
+            let key = format!("PartType0/{name}");
+            let base = read_f64(&snaps[0], &key);
+            assert!(!base.is_empty(), "{problem}: no {name}");
+            for (snap, simd) in snaps[1..].iter().zip(["avx2", "avx512"]) {
+                let got = read_f64(snap, &key);
+                let same = got.len() == base.len()
+                    && got
+                        .iter()
+                        .zip(&base)
+                        .all(|(a, b)| a.to_bits() == b.to_bits());
+                assert!(
+                    same,
+                    "{problem}: {name} differs between baseline and {simd}"
+                );
+            }
+        }
     }
 }
 

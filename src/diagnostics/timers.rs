@@ -17,7 +17,7 @@ pub enum StageId {
     Domain,
     /// Ghosts of remote particles within reach, and their refresh.
     Halo,
-    /// The k-d tree over the particles.
+    /// The tree of boxes over the particle groups.
     Tree,
     /// Smoothing-length solve and density.
     Density,
@@ -93,7 +93,7 @@ impl StageId {
             StageId::Halo => {
                 "ghosts of remote particles within reach (widened when H outgrows it); H, ρ, Ω refreshed"
             }
-            StageId::Tree => "k-d tree (kiddo) over the groups' centres, periodic images",
+            StageId::Tree => "tree of boxes over the particle groups (the neighbour search), periodic images",
             StageId::Density => "per-particle h solve (Newton–bisection) and density by summation",
             StageId::Correction => {
                 "sph.correction: Shepard factors after the density (ρ ← ρ/S), or each \

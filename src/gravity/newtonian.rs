@@ -48,28 +48,11 @@ fn block_terms<W: Masked>(b: &ParticleBlock, x: Vec3, eps: f64, me: usize) -> ([
 /// length moves by their number.
 #[inline(always)]
 fn push_near(near: &mut Vec<u32>, k: usize, bits: u32) {
-    /// The set lanes of each 4-bit mask, in order, padded with lane 0.
-    const SET_LANES: [[u32; LANES]; 16] = {
-        let mut t = [[0u32; LANES]; 16];
-        let mut m = 0;
-        while m < 16 {
-            let (mut n, mut l) = (0, 0);
-            while l < LANES {
-                if m & (1 << l) != 0 {
-                    t[m][n] = l as u32;
-                    n += 1;
-                }
-                l += 1;
-            }
-            m += 1;
-        }
-        t
-    };
     const _: () = assert!(LANES == 4, "SET_LANES is written for four lanes");
     let bits = (bits & 0b1111) as usize;
     let base = (k * LANES) as u32;
     let len = near.len();
-    near.extend_from_slice(&SET_LANES[bits].map(|lane| base + lane));
+    near.extend_from_slice(&crate::simd::SET_LANES[bits].map(|lane| base + lane));
     near.truncate(len + bits.count_ones() as usize);
 }
 

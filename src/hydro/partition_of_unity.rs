@@ -16,7 +16,7 @@
 //! for the viscosity switches, and with adaptive softening ζ
 //! ([`crate::hydro::density::velocity_sums`]), over the same near lists.
 
-use crate::hydro::density::{lane_sum, select_within, PairScratch, LANES};
+use crate::hydro::density::{add_block, lane_sum, select_within, PairScratch, BLOCK, LANES};
 use crate::hydro::density::{velocity_sums, VelocitySums};
 use crate::kernel::Kernel;
 use crate::kernel::Softening;
@@ -56,45 +56,31 @@ pub fn moments<K: Kernel>(h: f64, scratch: &PairScratch) -> Moments {
     let [dx, dy, dz] = &scratch.dx;
     let (dx, dy, dz) = (&dx[..k], &dy[..k], &dz[..k]);
     // Seven sums in fixed lanes (see `density_sums`): M0, the gradient and
-    // the first moment. ∇_a W_ab ∝ f'(q)/q (x_a − x_b) = −f'(q)/q · d.
-    let mut m0 = [0.0; LANES];
-    let mut g = [[0.0; LANES]; 3];
-    let mut m1 = [[0.0; LANES]; 3];
-    let min_r2 = r2s
-        .iter()
-        .copied()
-        .filter(|&r2| r2 > 0.0)
-        .fold(h2, f64::min);
-    // Lane j mod LANES, and lane 0 for the tail past the last full chunk
-    // (the order of `density_sums`), in chunks of LANES with the lane a
-    // constant of the unrolled body, so that the accumulators stay in
-    // registers (a lane picked at run time kept them in memory).
+    // the first moment. ∇_a W_ab ∝ f'(q)/q (x_a − x_b) = −f'(q)/q · d. A
+    // block's terms in one loop over its entries, then into the lanes
+    // ([`add_block`]); g −= t is g += (−t), the same bits.
+    let min_r2 = nearest_r2(r2s, h2);
     let full = k / LANES * LANES;
-    // The term of pair j in lane l (a macro, not a closure: a closure
-    // would not inline into the AVX2 build).
-    macro_rules! term {
-        ($l:expr, $j:expr) => {{
-            let (l, j): (usize, usize) = ($l, $j);
-            let q = (r2s[j] * inv_h2).sqrt().min(1.0);
-            let f = ws[j] * K::f(q);
-            let df = ws[j] * K::df_over_q(q);
-            m0[l] += f;
-            g[0][l] -= df * dx[j];
-            g[1][l] -= df * dy[j];
-            g[2][l] -= df * dz[j];
-            m1[0][l] += f * dx[j];
-            m1[1][l] += f * dy[j];
-            m1[2][l] += f * dz[j];
-        }};
-    }
-    for chunk in (0..full).step_by(LANES) {
-        for l in 0..LANES {
-            term!(l, chunk + l);
+    let mut acc = [[0.0; LANES]; 7];
+    let mut t = [[0.0; BLOCK]; 7];
+    for start in (0..k).step_by(BLOCK) {
+        let n = BLOCK.min(k - start);
+        let e = start..start + n;
+        let (r2b, wb) = (&r2s[e.clone()], &ws[e.clone()]);
+        let (xb, yb, zb) = (&dx[e.clone()], &dy[e.clone()], &dz[e]);
+        let [t0, t1, t2, t3, t4, t5, t6] = &mut t;
+        for i in 0..n {
+            let q = (r2b[i] * inv_h2).sqrt().min(1.0);
+            let f = wb[i] * K::f(q);
+            let df = wb[i] * K::df_over_q(q);
+            t0[i] = f;
+            (t1[i], t2[i], t3[i]) = (-(df * xb[i]), -(df * yb[i]), -(df * zb[i]));
+            (t4[i], t5[i], t6[i]) = (f * xb[i], f * yb[i], f * zb[i]);
         }
+        add_block(&mut acc, &t, start, n, full);
     }
-    for j in full..k {
-        term!(0, j);
-    }
+    let [m0, g0, g1, g2, m10, m11, m12] = acc;
+    let (g, m1) = ([g0, g1, g2], [m10, m11, m12]);
     let grad = [lane_sum(g[0]), lane_sum(g[1]), lane_sum(g[2])];
     let first = [lane_sum(m1[0]), lane_sum(m1[1]), lane_sum(m1[2])];
     let sigma_h3 = K::SIGMA / (h2 * h);
@@ -106,6 +92,27 @@ pub fn moments<K: Kernel>(h: f64, scratch: &PairScratch) -> Moments {
         count: k as u32,
         min_sep: min_r2.sqrt(),
     }
+}
+
+/// The least of `h2` and the positive entries of `r2s`. A minimum is the
+/// same number in any order, so the scan runs in [`LANES`] lanes (a plain
+/// `fold(h2, f64::min)` is one chain of NaN-aware minima, a few cycles per
+/// entry); the separations are finite, where `<` and `f64::min` agree.
+#[inline(always)]
+fn nearest_r2(r2s: &[f64], h2: f64) -> f64 {
+    let least = |a: f64, b: f64| if b < a { b } else { a };
+    let mut lo = [h2; LANES];
+    let chunks = r2s.chunks_exact(LANES);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for l in 0..LANES {
+            lo[l] = least(lo[l], if c[l] > 0.0 { c[l] } else { h2 });
+        }
+    }
+    for &r2 in rest {
+        lo[0] = least(lo[0], if r2 > 0.0 { r2 } else { h2 });
+    }
+    lo.into_iter().fold(h2, least)
 }
 
 /// Stores the moments `m` of particle `i` (M0, M1, G, the nearest
@@ -234,4 +241,27 @@ pub fn partition_of_unity<K: Kernel, B: Boundary, const VEL: bool, const ZETA: b
     }
     let pairs = all.iter().map(|m| m.count as u64).sum();
     (all, curl, pairs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::nearest_r2;
+
+    #[test]
+    fn the_nearest_separation_is_the_folded_minimum() {
+        // Lengths across the lanes' chunks and remainder, with zeros (the
+        // particle itself) anywhere and the bound above or below them all.
+        for n in 0..13 {
+            for zero in [None, Some(0), Some(n / 2)] {
+                let mut r2: Vec<f64> = (0..n).map(|j| 0.5 + ((j * 7) % 5) as f64 * 0.1).collect();
+                if let Some(z) = zero.filter(|&z| z < n) {
+                    r2[z] = 0.0;
+                }
+                for h2 in [0.55, 0.75, 2.0] {
+                    let want = r2.iter().copied().filter(|&x| x > 0.0).fold(h2, f64::min);
+                    assert_eq!(nearest_r2(&r2, h2), want, "n {n} h2 {h2}");
+                }
+            }
+        }
+    }
 }

@@ -1,9 +1,10 @@
-//! Neighbour search: a kiddo k-d tree over the particles (periodic images
-//! through the boundaries of `crate::space`),
-//! and candidate sets shared by compact groups of particles (docs/design.md §3:
+//! Neighbour search: a tree of boxes over the compact particle groups
+//! (periodic images through the boundaries of `crate::space`), and
+//! candidate sets shared by those groups (docs/design.md §3:
 //! one query per group, then dense loops over the shared candidates).
 
 mod candidates;
+mod group_boxes;
 mod scatter;
 mod tree;
 

@@ -13,21 +13,24 @@
 //! side's, so sums over them keep the canonical order. (The gravity tree of
 //! a later issue carries the same per-node bound.)
 
+use super::group_boxes::{box_gap2, build_boxes, BoxNode};
 use crate::math::Vec3;
 use crate::space::Boundary;
 use crate::space::Group;
 
-/// A node over a run of groups: their bounding box and largest H; a leaf
-/// holds group `first`.
+/// A node of the tree of group boxes with the largest H under it (side by
+/// side: a visit reads both).
 #[derive(Debug, Clone, Copy)]
 struct Node {
-    lo: Vec3,
-    hi: Vec3,
+    boxed: BoxNode,
     hmax: f64,
-    first: u32,
-    /// Children, or `u32::MAX` for a leaf (one group).
-    left: u32,
-    right: u32,
+}
+
+impl std::ops::Deref for Node {
+    type Target = BoxNode;
+    fn deref(&self) -> &BoxNode {
+        &self.boxed
+    }
 }
 
 /// The smallest and largest of a per-particle value over each node of a
@@ -49,13 +52,15 @@ pub struct ScatterTree {
     pub group_hmax: Vec<f64>,
 }
 
-/// Squared distance between boxes (centre c, half-widths w), minimum image.
+/// The largest squared distance from a point of box b to box a (centres
+/// c, half-widths w), minimum image: an upper bound of [`box_gap2`] over
+/// the points of b (the minimum-image distance is a metric on the torus).
 #[inline]
-fn box_gap2<B: Boundary>(bnd: &B, ca: Vec3, wa: Vec3, cb: Vec3, wb: Vec3) -> f64 {
+fn box_far2<B: Boundary>(bnd: &B, ca: Vec3, wa: Vec3, cb: Vec3, wb: Vec3) -> f64 {
     let mut d2 = 0.0;
     for d in 0..3 {
-        let gap = (bnd.separation(cb[d] - ca[d], d).abs() - wa[d] - wb[d]).max(0.0);
-        d2 += gap * gap;
+        let far = (bnd.separation(cb[d] - ca[d], d).abs() + wb[d] - wa[d]).max(0.0);
+        d2 += far * far;
     }
     d2
 }
@@ -68,55 +73,25 @@ impl ScatterTree {
             .iter()
             .map(|g| h[g.range()].iter().copied().fold(0.0, f64::max))
             .collect();
-        let mut t = ScatterTree {
-            nodes: Vec::with_capacity(2 * groups.len()),
+        let boxes = build_boxes(groups);
+        // Children come after their parent: a reverse sweep meets them first.
+        let mut hmax = vec![0.0f64; boxes.len()];
+        for (at, n) in boxes.iter().enumerate().rev() {
+            hmax[at] = match n.is_leaf() {
+                true => group_hmax[n.first as usize],
+                false => hmax[n.left as usize].max(hmax[n.right as usize]),
+            };
+        }
+        let nodes = boxes
+            .into_iter()
+            .zip(hmax)
+            .map(|(boxed, hmax)| Node { boxed, hmax })
+            .collect();
+        ScatterTree {
+            nodes,
             groups: groups.to_vec(),
             group_hmax,
-        };
-        if !groups.is_empty() {
-            t.node(0, groups.len());
         }
-        t
-    }
-
-    /// Adds the node over groups `first..end` and returns its index.
-    fn node(&mut self, first: usize, end: usize) -> u32 {
-        let me = self.nodes.len();
-        self.nodes.push(Node {
-            lo: [0.0; 3],
-            hi: [0.0; 3],
-            hmax: 0.0,
-            first: first as u32,
-            left: u32::MAX,
-            right: u32::MAX,
-        });
-        let (mut lo, mut hi, mut hmax) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3], 0.0f64);
-        if end - first == 1 {
-            let g = &self.groups[first];
-            for d in 0..3 {
-                lo[d] = g.centre[d] - g.half[d];
-                hi[d] = g.centre[d] + g.half[d];
-            }
-            hmax = self.group_hmax[first];
-        } else {
-            let mid = first + (end - first) / 2;
-            let (l, r) = (self.node(first, mid), self.node(mid, end));
-            for c in [l, r] {
-                let n = self.nodes[c as usize];
-                for d in 0..3 {
-                    lo[d] = lo[d].min(n.lo[d]);
-                    hi[d] = hi[d].max(n.hi[d]);
-                }
-                hmax = hmax.max(n.hmax);
-            }
-            self.nodes[me].left = l;
-            self.nodes[me].right = r;
-        }
-        let n = &mut self.nodes[me];
-        n.lo = lo;
-        n.hi = hi;
-        n.hmax = hmax;
-        me as u32
     }
 
     /// Appends to `out`, in index order, every particle b that may pair
@@ -168,17 +143,25 @@ impl ScatterTree {
         out: &mut Vec<u32>,
     ) {
         let n = &self.nodes[at as usize];
-        let c = [0, 1, 2].map(|d| 0.5 * (n.lo[d] + n.hi[d]));
-        let w = [0, 1, 2].map(|d| 0.5 * (n.hi[d] - n.lo[d]));
+        let (c, w) = n.centre_half();
         let reach = g_hmax.max(n.hmax) * (1.0 + 1e-12);
         if box_gap2(bnd, g.centre, g.half, c, w) >= reach * reach || skip(at as usize) {
             return;
         }
-        if n.left == u32::MAX {
+        if n.is_leaf() {
+            let leaf = self.groups[n.first as usize].range();
+            // A leaf whose farthest point lies within g's own reach is
+            // taken whole: its members pass the test below (up to its
+            // rounding; a candidate more changes nothing, as every caller
+            // tests its pairs).
+            let reach_g = g_hmax * (1.0 + 1e-12);
+            if box_far2(bnd, g.centre, g.half, c, w) < reach_g * reach_g {
+                out.extend(leaf.start as u32..leaf.end as u32);
+                return;
+            }
             // Every member is written and the length moves past the kept
             // ones only: no branch on the test, which a collapse's mixed H
             // makes unpredictable.
-            let leaf = self.groups[n.first as usize].range();
             let start = out.len();
             out.resize(start + leaf.len(), 0);
             let mut k = start;
@@ -205,7 +188,7 @@ impl ScatterTree {
         // first), so a reverse sweep meets them first.
         for at in (0..self.nodes.len()).rev() {
             let n = &self.nodes[at];
-            let (lo, hi) = if n.left == u32::MAX {
+            let (lo, hi) = if n.is_leaf() {
                 let v = &value[self.groups[n.first as usize].range()];
                 v.iter()
                     .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
@@ -231,12 +214,11 @@ impl ScatterTree {
         let mut stack = vec![0u32];
         while let Some(at) = stack.pop() {
             let n = &self.nodes[at as usize];
-            let c = [0, 1, 2].map(|d| 0.5 * (n.lo[d] + n.hi[d]));
-            let w = [0, 1, 2].map(|d| 0.5 * (n.hi[d] - n.lo[d]));
+            let (c, w) = n.centre_half();
             if box_gap2(bnd, x, [0.0; 3], c, w) >= r2 {
                 continue;
             }
-            if n.left == u32::MAX {
+            if n.is_leaf() {
                 return true;
             }
             stack.push(n.left);

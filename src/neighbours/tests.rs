@@ -129,9 +129,9 @@ fn radius_past_half_box_counts_minimum_images_once() {
 }
 
 /// A dense core inside a diffuse envelope (a collapse's clustering): the
-/// groups' extents span a factor of about 1000, so they fall into several
-/// classes of extent, each queried with its own reach; none may lose a
-/// neighbour, in the core or outside it.
+/// groups' extents span a factor of about 1000, so the boxes of the
+/// envelope's nodes enclose the core's; none may lose a neighbour, in the
+/// core or outside it.
 #[test]
 fn tree_matches_brute_force_clustered() {
     let mut rnd = xorshift(5);
@@ -151,8 +151,8 @@ fn tree_matches_brute_force_clustered() {
 }
 
 /// A thin periodic slab (the quasi-2D tests' box): the radius plus a
-/// group's extent passes half the thin edge, so the k-d tree's periodic
-/// query meets groups at minimum-image distances past half that edge.
+/// group's extent passes half the thin edge, so the descent meets nodes
+/// and groups at minimum-image distances past half that edge.
 /// Candidates and their runs must be those of a scan over every group.
 #[test]
 fn thin_slab_matches_brute_force_and_full_scan() {
@@ -172,4 +172,44 @@ fn thin_slab_matches_brute_force_and_full_scan() {
             }
         }
     }
+}
+
+/// Against an independent tree: kiddo's k-d tree over the particles
+/// themselves (its periodic query is a minimum-image query), on 60 000
+/// points of a periodic box holding a dense clump, at radii from inside a
+/// group to a tenth of the box: the same particles, the tree's in index
+/// order.
+#[test]
+fn tree_matches_a_kiddo_tree_over_the_particles() {
+    use kiddo::{ImmutableKdTree, SquaredEuclidean};
+    let size = [1.0, 0.75, 0.5];
+    let (mut pos, sim_box) = periodic_points(21, 40000, size);
+    let mut rnd = xorshift(8);
+    // A clump of 20 000 at the box corner, wrapped through three faces.
+    pos.extend((0..20000).map(|_| [0, 1, 2].map(|d| (1e-2 * (rnd() - 0.5) + size[d]) % size[d])));
+    let (pos, tree) = sorted_tree(&pos, &sim_box, 24);
+    let kd: ImmutableKdTree<f64, 3> = ImmutableKdTree::new_from_slice(&pos).expect("k-d tree");
+    let mut centres = queries(size);
+    centres.extend((0..20).map(|_| [0, 1, 2].map(|d| (2e-3 * (rnd() - 0.5) + size[d]) % size[d])));
+    let mut checked = 0;
+    for c in centres {
+        for &r in &[1e-3, 4e-3, 0.02, 0.05, 0.1] {
+            let mut got = Vec::new();
+            tree.within(c, r, &pos, &mut got);
+            let mut want: Vec<u32> = kd
+                .query(&c)
+                .periodic_boundary_condition(&size)
+                .within::<SquaredEuclidean<f64>>(r * r)
+                .unsorted()
+                .execute()
+                .into_iter()
+                .map(|n| n.item)
+                .collect();
+            want.sort_unstable();
+            // kiddo's bound is inclusive, as the tree's filter is.
+            assert_eq!(got, want, "at {c:?} r {r}");
+            checked += want.len();
+        }
+    }
+    assert!(checked > 100_000, "too few neighbours compared: {checked}");
 }

@@ -1,85 +1,64 @@
-//! The neighbour tree: a kiddo k-d tree over the centres of the compact
-//! particle groups (octree leaves in key order), each group knowing its
-//! index range and extent.
+//! The neighbour tree: a binary tree of boxes over the compact particle
+//! groups (octree leaves in key order, [`super::group_boxes`]), each group
+//! knowing its index range and bounding box.
 //!
-//! A query for all particles within `radius` of a point asks kiddo for the
-//! groups whose bounding sphere can reach it, then filters their particles
-//! by distance. The groups are held in classes of similar extent, one k-d
-//! tree each, and a class is asked with `radius` + its own largest extent:
-//! in a clustered set (a collapse's core inside its diffuse envelope) the
-//! few wide groups would otherwise widen every query to their size. The
-//! trees are small (N / group size points), a query costs a
-//! few dozen tree results instead of thousands, and the particles come out
-//! as contiguous index ranges, in index order. The particle arrays are kept
-//! in (Hilbert key, ID) order, a total order that does not depend on the
-//! tree, the threads or the ranks, so sums over candidates in that order
-//! are reproducible bit for bit.
+//! A query for all particles within `radius` of a point descends the tree,
+//! left before right, past every node whose box lies farther than `radius`,
+//! so the groups it reaches come in ascending index order with no sort;
+//! each such group whose own box reaches the sphere is taken whole when it
+//! lies inside and filtered particle by particle otherwise. A query costs a
+//! few dozen nodes instead of thousands of particles, and the particles
+//! come out as contiguous index ranges, in index order. The particle arrays
+//! are kept in (Hilbert key, ID) order, a total order that does not depend
+//! on the tree, the threads or the ranks, so sums over candidates in that
+//! order are reproducible bit for bit.
+//!
+//! (Until stop 32, issue 20, the groups were found by a kiddo k-d tree
+//! over their centres, in classes of extent, and then sorted; the groups a
+//! query keeps are the same, as the group test below is unchanged and the
+//! descent only skips boxes that hold no group it could keep.)
 
+use super::group_boxes::{box_gap2, build_boxes, BoxNode};
 use crate::math::Vec3;
 use crate::space::Group;
 use crate::space::{Boundary, Open, Periodic, SimBox};
-use kiddo::{ImmutableKdTree, SquaredEuclidean};
 
-/// Groups and, per class of extent, a k-d tree over their centres.
+/// Groups and the tree of boxes over them.
 pub struct NeighbourTree {
-    classes: Vec<Class>,
+    nodes: Vec<BoxNode>,
     groups: Vec<Group>,
     n_particles: usize,
     box_size: Option<Vec3>,
+    /// Added to each node's half-widths when a query tests it: far above
+    /// the rounding of the box arithmetic (1e-12 of the coordinates'
+    /// scale, or of the query centre's when that is larger), so that a
+    /// node is never skipped for a group its own test would keep.
+    pad: f64,
 }
 
-/// The groups of one class of extent: a k-d tree over their centres, their
-/// indices, and the largest extent among them.
-struct Class {
-    tree: ImmutableKdTree<f64, 3>,
-    index: Vec<u32>,
-    max_extent: f64,
-}
-
-/// Classes of extent span a factor 2^this each (a class's query adds at
-/// most 4 times the extent its narrowest group needs) ...
-const CLASS_FACTOR_LOG2: f64 = 2.0;
-/// ... and there are at most this many (the narrowest class takes the rest).
-const MAX_CLASSES: i64 = 6;
+/// Depth of the descent's stack: the tree halves its runs, so its depth is
+/// at most 33 for u32 group indices.
+const STACK: usize = 64;
 
 impl NeighbourTree {
     /// Builds the tree over `groups`, which partition the particles. In a
     /// periodic box, positions lie in `[0, L)`.
     pub fn build(groups: &[Group], sim_box: &SimBox) -> NeighbourTree {
-        let max_extent = groups.iter().map(|g| g.extent).fold(0.0, f64::max);
-        // Class k holds the groups within 4^k to 4^(k+1) below the widest
-        // (class 0 the widest); the last class also takes every narrower one.
-        let class_of = |e: f64| -> usize {
-            let k = ((max_extent / e).log2() / CLASS_FACTOR_LOG2).floor();
-            match k.is_finite() {
-                true => (k as i64).clamp(0, MAX_CLASSES - 1) as usize,
-                false => (MAX_CLASSES - 1) as usize,
-            }
+        let mut scale = match sim_box.periodic {
+            true => sim_box.size.iter().copied().fold(0.0, f64::max),
+            false => 0.0f64,
         };
-        let mut members: Vec<Vec<u32>> = vec![Vec::new(); MAX_CLASSES as usize];
-        for (i, g) in groups.iter().enumerate() {
-            members[class_of(g.extent)].push(i as u32);
+        for g in groups {
+            for d in 0..3 {
+                scale = scale.max(g.centre[d].abs() + g.half[d]);
+            }
         }
-        let classes = members
-            .into_iter()
-            .filter(|m| !m.is_empty())
-            .map(|index| {
-                let centres: Vec<Vec3> = index.iter().map(|&i| groups[i as usize].centre).collect();
-                Class {
-                    tree: ImmutableKdTree::new_from_slice(&centres).expect("k-d tree construction"),
-                    max_extent: index
-                        .iter()
-                        .map(|&i| groups[i as usize].extent)
-                        .fold(0.0, f64::max),
-                    index,
-                }
-            })
-            .collect();
         NeighbourTree {
-            classes,
+            nodes: build_boxes(groups),
             groups: groups.to_vec(),
             n_particles: groups.last().map_or(0, |g| g.end),
             box_size: sim_box.periodic.then_some(sim_box.size),
+            pad: 1e-12 * scale,
         }
     }
 
@@ -123,7 +102,7 @@ impl NeighbourTree {
     }
 
     /// The exact filter over every group (what a periodic query did before
-    /// it trusted the k-d tree's minimum images): the tests' reference.
+    /// it trusted minimum images): the tests' reference.
     #[cfg(test)]
     pub(super) fn scan_every_group(
         &self,
@@ -150,37 +129,38 @@ impl NeighbourTree {
         out: &mut Vec<u32>,
         segments: &mut Vec<Segment>,
     ) {
-        // kiddo's periodic query measures each centre by its minimum image
-        // (one traversal, each item at most once), a metric on the torus:
-        // a member within `radius` of `centre` puts its group's centre within
-        // `radius` + extent by the triangle inequality, even where that reach
-        // passes half an edge. The filter below is exact, so the candidates
-        // are those of a scan over every group.
-        let mut hits: Vec<u32> = Vec::new();
-        for class in &self.classes {
-            let reach = radius + class.max_extent;
-            let query = class.tree.query(&centre);
-            let found = match self.box_size {
-                Some(size) => query
-                    .periodic_boundary_condition(&size)
-                    .within::<SquaredEuclidean<f64>>(reach * reach)
-                    .unsorted()
-                    .execute(),
-                None => query
-                    .within::<SquaredEuclidean<f64>>(reach * reach)
-                    .unsorted()
-                    .execute(),
-            };
-            hits.extend(found.into_iter().map(|r| class.index[r.item as usize]));
+        if self.nodes.is_empty() {
+            return;
         }
-        hits.sort_unstable();
-        let hits = hits.into_iter().map(|g| g as usize);
-        self.filter(bnd, centre, radius, hits, pos, out, segments)
+        let r2 = radius * radius;
+        // A centre far outside the groups rounds its separations at its own
+        // scale: the pad covers that too.
+        let pad = centre.iter().fold(self.pad, |p, &c| p.max(1e-12 * c.abs()));
+        // Depth first, left before right: the groups in ascending order.
+        let mut stack = [0u32; STACK];
+        let mut depth = 1;
+        while depth > 0 {
+            depth -= 1;
+            let n = &self.nodes[stack[depth] as usize];
+            // The box's distance from the centre, taken as a box of
+            // half-width `pad`, by minimum image (a node wider than half an
+            // edge comes out at 0: it is opened).
+            let (c, w) = n.centre_half();
+            if box_gap2(bnd, centre, [pad; 3], c, w) > r2 {
+                continue;
+            }
+            if n.is_leaf() {
+                self.take_group(bnd, centre, r2, n.first as usize, pos, out, segments);
+                continue;
+            }
+            stack[depth] = n.right;
+            stack[depth + 1] = n.left;
+            depth += 2;
+        }
     }
 
-    /// Particles of the given groups (ascending) within `radius`. A group
-    /// wholly inside the sphere is taken as it is; the others are filtered
-    /// with a branch-free compress (store, then advance by the comparison).
+    /// Particles of the given groups (ascending) within `radius`.
+    #[cfg(test)]
     #[allow(clippy::too_many_arguments)]
     fn filter<B: Boundary>(
         &self,
@@ -192,42 +172,60 @@ impl NeighbourTree {
         out: &mut Vec<u32>,
         segments: &mut Vec<Segment>,
     ) {
-        let r2 = radius * radius;
         for gi in groups {
-            let g = &self.groups[gi];
-            // Nearest and farthest points of the group's box from the centre.
-            let (mut near2, mut far2) = (0.0, 0.0);
-            for d in 0..3 {
-                let off = bnd.separation(g.centre[d] - centre[d], d).abs();
-                let near = (off - g.half[d]).max(0.0);
-                let far = off + g.half[d];
-                near2 += near * near;
-                far2 += far * far;
-            }
-            if near2 > r2 {
-                continue;
-            }
-            let start = out.len() as u32;
-            if far2 < r2 * (1.0 - 1e-12) {
-                out.extend(g.start as u32..g.end as u32);
-                segments.push(Segment::of(g, start, out.len() as u32));
-                continue;
-            }
-            let base = out.len();
-            out.resize(base + g.end - g.start, 0);
-            let slots = &mut out[base..];
-            let mut k = 0;
-            for (i, p) in pos[g.range()].iter().enumerate() {
-                let dx = bnd.separation(p[0] - centre[0], 0);
-                let dy = bnd.separation(p[1] - centre[1], 1);
-                let dz = bnd.separation(p[2] - centre[2], 2);
-                slots[k] = (g.start + i) as u32;
-                k += (dx * dx + dy * dy + dz * dz <= r2) as usize;
-            }
-            out.truncate(base + k);
-            if k > 0 {
-                segments.push(Segment::of(g, start, out.len() as u32));
-            }
+            self.take_group(bnd, centre, radius * radius, gi, pos, out, segments);
+        }
+    }
+
+    /// The particles of group `gi` within √`r2` of `centre`, appended in
+    /// index order with their segment: none when the group's box lies
+    /// beyond, all when it lies inside, the others by a branch-free
+    /// compress (store, then advance by the comparison).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn take_group<B: Boundary>(
+        &self,
+        bnd: &B,
+        centre: Vec3,
+        r2: f64,
+        gi: usize,
+        pos: &[Vec3],
+        out: &mut Vec<u32>,
+        segments: &mut Vec<Segment>,
+    ) {
+        let g = &self.groups[gi];
+        // Nearest and farthest points of the group's box from the centre.
+        let (mut near2, mut far2) = (0.0, 0.0);
+        for d in 0..3 {
+            let off = bnd.separation(g.centre[d] - centre[d], d).abs();
+            let near = (off - g.half[d]).max(0.0);
+            let far = off + g.half[d];
+            near2 += near * near;
+            far2 += far * far;
+        }
+        if near2 > r2 {
+            return;
+        }
+        let start = out.len() as u32;
+        if far2 < r2 * (1.0 - 1e-12) {
+            out.extend(g.start as u32..g.end as u32);
+            segments.push(Segment::of(g, start, out.len() as u32));
+            return;
+        }
+        let base = out.len();
+        out.resize(base + g.end - g.start, 0);
+        let slots = &mut out[base..];
+        let mut k = 0;
+        for (i, p) in pos[g.range()].iter().enumerate() {
+            let dx = bnd.separation(p[0] - centre[0], 0);
+            let dy = bnd.separation(p[1] - centre[1], 1);
+            let dz = bnd.separation(p[2] - centre[2], 2);
+            slots[k] = (g.start + i) as u32;
+            k += (dx * dx + dy * dy + dz * dz <= r2) as usize;
+        }
+        out.truncate(base + k);
+        if k > 0 {
+            segments.push(Segment::of(g, start, out.len() as u32));
         }
     }
 }

@@ -16,5 +16,7 @@ pub use solve::{
     solve_density, solve_density_within, DensityError, DensityParams, DensityReport, SolveOutcome,
     Within,
 };
-pub use sums::{density_sums, lane_sum, select_within, DensitySums, PairScratch, LANES};
+pub use sums::{
+    add_block, density_sums, lane_sum, select_within, DensitySums, PairScratch, BLOCK, LANES,
+};
 pub use velocity::{velocity_sums, VelocityGradients, VelocitySums};

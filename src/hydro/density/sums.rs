@@ -40,10 +40,10 @@ pub struct PairScratch {
     /// …and displacements x_b − x_a, by component (filled only when asked
     /// for).
     pub dx: [Vec<f64>; 3],
+    /// The candidate slot of each entry (the selection's own output).
     index: Vec<u32>,
-    /// Keep each entry's candidate slot in lists selected without
-    /// displacements too, so that `displacements_within` can finish a
-    /// list cut from them.
+    /// Keep the slots through [`tighten`] too, so that
+    /// `displacements_within` can finish a list cut from a wider one.
     pub keep_slots: bool,
     /// Length of the near list.
     pub len: usize,
@@ -52,8 +52,8 @@ pub struct PairScratch {
 }
 
 impl PairScratch {
-    /// The candidate slot of each near-list entry (filled when the list was
-    /// selected with displacements).
+    /// The candidate slot of each near-list entry (kept through
+    /// [`tighten`] only with `keep_slots`).
     pub fn slots(&self) -> &[u32] {
         &self.index[..self.len]
     }
@@ -73,8 +73,9 @@ pub struct DensitySums {
 
 /// Phase 1: fills the near list of a particle at `xa` with the candidates
 /// closer than `radius`, in candidate order, with their displacements when
-/// `with_dx`. The selection stores unconditionally and advances its cursor
-/// by the comparison: no branch to mispredict.
+/// `with_dx`. The selection is a compaction of the candidates' slots
+/// ([`crate::simd::append_below`]), which has no branch to mispredict;
+/// the kept entries' values are fetched by slot after it.
 #[inline(always)]
 pub fn select_within<B: Boundary>(
     bnd: &B,
@@ -89,25 +90,29 @@ pub fn select_within<B: Boundary>(
     out.all.resize(n, 0.0);
     out.r2.resize(n + LANES, 0.0);
     out.w.resize(n + LANES, 0.0);
-    let slots = with_dx || out.keep_slots;
-    out.index.resize(if slots { n + LANES } else { 0 }, 0);
+    out.index.resize(n + LANES, 0);
     let r2max = radius * radius;
     let (k, scanned) = if radius < 0.3 * c.radius {
-        scan_near_runs(bnd, xa, r2max, c, out, with_dx)
+        scan_near_runs(bnd, xa, r2max, c, out)
     } else {
-        (scan_run(bnd, xa, r2max, c, 0..n, out, with_dx, 0), n)
+        (scan_run(bnd, xa, r2max, c, 0..n, out, 0), n)
     };
+    // Fetch what the kept pairs need.
+    let (all, r2s, ws, cw) = (&out.all[..n], &mut out.r2[..k], &mut out.w[..k], &c.w[..n]);
+    let index = &out.index[..k];
+    for (m, &j) in index.iter().enumerate() {
+        let j = j as usize;
+        r2s[m] = all[j];
+        ws[m] = cw[j];
+    }
     if with_dx {
-        // Fetch what the kept pairs need.
         for d in out.dx.iter_mut() {
             d.resize(k, 0.0);
         }
         let [dxs, dys, dzs] = &mut out.dx;
-        let (all, r2s, ws, cw) = (&out.all, &mut out.r2, &mut out.w, &c.w);
-        for (m, &j) in out.index[..k].iter().enumerate() {
+        let (dxs, dys, dzs) = (&mut dxs[..k], &mut dys[..k], &mut dzs[..k]);
+        for (m, &j) in index.iter().enumerate() {
             let j = j as usize;
-            r2s[m] = all[j];
-            ws[m] = cw[j];
             dxs[m] = bnd.separation(xs[j] - xa[0], 0);
             dys[m] = bnd.separation(ys[j] - xa[1], 1);
             dzs[m] = bnd.separation(zs[j] - xa[2], 2);
@@ -129,7 +134,6 @@ fn scan_near_runs<B: Boundary>(
     r2max: f64,
     c: &Candidates,
     out: &mut PairScratch,
-    with_dx: bool,
 ) -> (usize, usize) {
     let beyond = r2max * (1.0 + 1e-9);
     let (mut k, mut scanned) = (0, 0);
@@ -137,17 +141,16 @@ fn scan_near_runs<B: Boundary>(
         if seg.near2(bnd, xa) <= beyond {
             let run = seg.start as usize..seg.end as usize;
             scanned += run.len();
-            k = scan_run(bnd, xa, r2max, c, run, out, with_dx, k);
+            k = scan_run(bnd, xa, r2max, c, run, out, k);
         }
     }
     (k, scanned)
 }
 
 /// Scans candidates `run`: squared separations in one dense loop, then the
-/// selection of those below `r2max` appended at `k` (values, or indices
-/// when `with_dx`). Returns the new list length.
+/// slots of those below `r2max` appended at `k`. Returns the new list
+/// length.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn scan_run<B: Boundary>(
     bnd: &B,
     xa: Vec3,
@@ -155,8 +158,7 @@ fn scan_run<B: Boundary>(
     c: &Candidates,
     run: std::ops::Range<usize>,
     out: &mut PairScratch,
-    with_dx: bool,
-    mut k: usize,
+    k: usize,
 ) -> usize {
     let (xs, ys, zs) = (&c.x[run.clone()], &c.y[run.clone()], &c.z[run.clone()]);
     let all = &mut out.all[run.clone()];
@@ -166,32 +168,7 @@ fn scan_run<B: Boundary>(
         let dz = bnd.separation(zs[j] - xa[2], 2);
         all[j] = dx * dx + dy * dy + dz * dz;
     }
-    if with_dx {
-        let index = &mut out.index[..];
-        for (j, &r2) in run.zip(all.iter()) {
-            index[k] = j as u32;
-            k += (r2 < r2max) as usize;
-        }
-    } else if out.keep_slots {
-        let (r2s, ws, cw) = (&mut out.r2[..], &mut out.w[..], &c.w[run.clone()]);
-        let index = &mut out.index[..];
-        for (j, jj) in run.enumerate() {
-            let r2 = all[j];
-            r2s[k] = r2;
-            ws[k] = cw[j];
-            index[k] = jj as u32;
-            k += (r2 < r2max) as usize;
-        }
-    } else {
-        let (r2s, ws, cw) = (&mut out.r2[..], &mut out.w[..], &c.w[run]);
-        for j in 0..all.len() {
-            let r2 = all[j];
-            r2s[k] = r2;
-            ws[k] = cw[j];
-            k += (r2 < r2max) as usize;
-        }
-    }
-    k
+    crate::simd::append_below(all, r2max, run.start as u32, &mut out.index, k)
 }
 
 /// Keeps, in order, the near-list entries closer than `radius` (a radius
@@ -249,37 +226,71 @@ pub fn displacements_within<B: Boundary>(
     }
 }
 
+/// Entries per block of the two-pass pair sums: the terms of a block
+/// are computed in one loop over independent entries (which vectorises
+/// across entries: the square root and the kernel in four-wide vectors),
+/// then added into the lanes. A multiple of [`LANES`], so that an entry's
+/// lane is its list position mod [`LANES`] as before.
+pub const BLOCK: usize = 64;
+const _: () = assert!(BLOCK.is_multiple_of(LANES));
+
+/// Adds the block terms `t[f][..n]` of the list entries `start..start + n`
+/// into the lane sums `acc[f]`: entry j in lane j mod [`LANES`] up to
+/// `full` (the end of the list's last whole chunk), in lane 0 after it.
+#[inline(always)]
+pub fn add_block<const F: usize>(
+    acc: &mut [[f64; LANES]; F],
+    t: &[[f64; BLOCK]; F],
+    start: usize,
+    n: usize,
+    full: usize,
+) {
+    let whole = full.saturating_sub(start).min(n);
+    for c in (0..whole).step_by(LANES) {
+        for f in 0..F {
+            for l in 0..LANES {
+                acc[f][l] += t[f][c + l];
+            }
+        }
+    }
+    for i in whole..n {
+        for f in 0..F {
+            acc[f][0] += t[f][i];
+        }
+    }
+}
+
 /// Phase 2: the ρ-sums at support `h` over a near list whose weights are
-/// masses (any list entry beyond `h` adds an exact zero).
+/// masses (any list entry beyond `h` adds an exact zero). Entry j's terms
+/// go into lane j mod [`LANES`], and those past the last whole chunk into
+/// lane 0, computed a [`BLOCK`] at a time ([`add_block`]).
 #[inline(always)]
 pub fn density_sums<K: Kernel>(near: &PairScratch, h: f64) -> DensitySums {
     let k = near.len;
     let h2 = h * h;
     let inv_h2 = 1.0 / h2;
     let (r2s, ws) = (&near.r2[..k], &near.w[..k]);
-    let mut s0 = [0.0; LANES];
-    let mut s2 = [0.0; LANES];
-    let mut count = [0u32; LANES];
-    let chunks = k / LANES;
-    let mut term = |l: usize, j: usize| {
-        let q2 = r2s[j] * inv_h2;
-        let q = q2.sqrt().min(1.0);
-        s0[l] += ws[j] * K::f(q);
-        s2[l] += ws[j] * q2 * K::df_over_q(q);
-        count[l] += (r2s[j] < h2) as u32;
-    };
-    for c in 0..chunks {
-        for l in 0..LANES {
-            term(l, c * LANES + l);
+    let mut acc = [[0.0; LANES]; 2];
+    let mut t = [[0.0; BLOCK]; 2];
+    let full = k / LANES * LANES;
+    for start in (0..k).step_by(BLOCK) {
+        let n = BLOCK.min(k - start);
+        let (r2b, wb) = (&r2s[start..start + n], &ws[start..start + n]);
+        let [t0, t1] = &mut t;
+        for i in 0..n {
+            let q2 = r2b[i] * inv_h2;
+            let q = q2.sqrt().min(1.0);
+            t0[i] = wb[i] * K::f(q);
+            t1[i] = wb[i] * q2 * K::df_over_q(q);
         }
+        add_block(&mut acc, &t, start, n, full);
     }
-    for j in chunks * LANES..k {
-        term(0, j);
-    }
+    // Each lane counts its entries inside H; the total is their sum.
+    let count = r2s.iter().filter(|&&r2| r2 < h2).count() as u32;
     DensitySums {
-        s0: lane_sum(s0),
-        s2: lane_sum(s2),
-        count: count.iter().sum(),
+        s0: lane_sum(acc[0]),
+        s2: lane_sum(acc[1]),
+        count,
     }
 }
 
@@ -403,6 +414,55 @@ mod tests {
             assert_eq!(a.w[..a.len], s.w[..s.len]);
             if with_dx {
                 assert_eq!(a.dx, s.dx);
+            }
+        }
+    }
+
+    /// The sums of the module doc's order, one entry at a time: entry j in
+    /// lane j mod LANES up to the last whole chunk, lane 0 after it.
+    fn lane_by_lane(r2s: &[f64], ws: &[f64], h: f64) -> DensitySums {
+        let (h2, k) = (h * h, r2s.len());
+        let inv_h2 = 1.0 / h2;
+        let (mut s0, mut s2, mut count) = ([0.0; LANES], [0.0; LANES], 0);
+        for j in 0..k {
+            let l = if j < k / LANES * LANES { j % LANES } else { 0 };
+            let q2 = r2s[j] * inv_h2;
+            let q = q2.sqrt().min(1.0);
+            s0[l] += ws[j] * WendlandC4::f(q);
+            s2[l] += ws[j] * q2 * WendlandC4::df_over_q(q);
+            count += (r2s[j] < h2) as u32;
+        }
+        DensitySums {
+            s0: lane_sum(s0),
+            s2: lane_sum(s2),
+            count,
+        }
+    }
+
+    #[test]
+    fn the_blocked_sums_add_every_entry_in_its_lane() {
+        use crate::kernel::Kernel;
+        // Lengths across whole blocks, whole chunks and a remainder. Lane 0
+        // holds masses of 1e17 (an ulp of 16) and the others masses near 1,
+        // so that a term added in a wrong lane is rounded differently.
+        for k in [0, 1, 3, 4, 5, 63, 64, 65, 130, 203] {
+            let r2s: Vec<f64> = (0..k).map(|j| ((j * 37) % 101) as f64 * 1.1e-4).collect();
+            let ws: Vec<f64> = (0..k)
+                .map(|j| match j % LANES {
+                    0 => 1e17 * (1.0 + (j % 3) as f64 * 0.1),
+                    _ => 1.0 + ((j * 13) % 7) as f64 * 0.37,
+                })
+                .collect();
+            let near = PairScratch {
+                r2: r2s.clone(),
+                w: ws.clone(),
+                len: k,
+                ..Default::default()
+            };
+            for h in [0.05, 0.09, 0.2] {
+                let got = density_sums::<WendlandC4>(&near, h);
+                assert_eq!(got, lane_by_lane(&r2s, &ws, h), "k {k} h {h}");
+                assert!(k < 5 || got.s0 > 0.0 && WendlandC4::f(1.0) == 0.0);
             }
         }
     }

@@ -14,7 +14,7 @@
 //! same near list (the candidates within H in index order), so they give
 //! the same bits.
 
-use super::sums::{lane_sum, PairScratch, LANES};
+use super::sums::{add_block, lane_sum, PairScratch, BLOCK, LANES};
 use crate::kernel::{Kernel, Softening};
 use crate::math::{norm, Vec3};
 use crate::neighbours::Candidates;
@@ -60,7 +60,11 @@ impl VelocitySums {
 /// store's `vel` and `mass` (no copy per candidate: a group's candidates
 /// may be a large share of the store); ζ's with `ZETA`. The lanes are
 /// those of the density loops: pair j in lane j mod 4, the tail past the
-/// last full chunk in lane 0.
+/// last full chunk in lane 0. The terms of a [`BLOCK`] of entries are
+/// computed in one loop over independent entries (it vectorises), then
+/// added into the lanes in that order ([`add_block`]). A pair at r = 0
+/// (a itself) adds an exact +0 to ζ's lanes, which (starting from +0, and
+/// +0 + x being x) is the same as adding nothing.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn velocity_sums<K: Kernel, const ZETA: bool>(
@@ -77,43 +81,56 @@ pub fn velocity_sums<K: Kernel, const ZETA: bool>(
     let r2s = &near.r2[..k];
     let [dx, dy, dz] = &near.dx;
     let (dx, dy, dz) = (&dx[..k], &dy[..k], &dz[..k]);
-    let slots = near.slots();
+    let slots = &near.slots()[..k];
     let index = &c.index[..];
-    let mut div = [0.0; LANES];
-    let mut curl = [[0.0; LANES]; 3];
-    let mut zeta = [0.0; LANES];
-    // A macro, not a closure: a closure would not inline into the AVX2
-    // build; the lane is a constant of the unrolled body, so that the
-    // accumulators stay in registers.
-    macro_rules! term {
-        ($l:expr, $j:expr) => {{
-            let (l, j): (usize, usize) = ($l, $j);
-            let q = (r2s[j] * inv_h2).sqrt().min(1.0);
-            let b = index[slots[j] as usize] as usize;
-            let (vb, mb) = (vel[b], mass[b]);
-            let (ux, uy, uz) = (va[0] - vb[0], va[1] - vb[1], va[2] - vb[2]);
-            let md = mb * K::df_over_q(q);
-            div[l] += md * (ux * dx[j] + uy * dy[j] + uz * dz[j]);
-            curl[0][l] += md * (uy * dz[j] - uz * dy[j]);
-            curl[1][l] += md * (uz * dx[j] - ux * dz[j]);
-            curl[2][l] += md * (ux * dy[j] - uy * dx[j]);
-            if ZETA && r2s[j] > 0.0 {
-                zeta[l] += mb * soft.table().deps_shape(q);
-            }
-        }};
-    }
+    // div, then the curl's three components; ζ on its own.
+    let mut acc = [[0.0; LANES]; 4];
+    let mut acc_zeta = [[0.0; LANES]; 1];
+    let mut t = [[0.0; BLOCK]; 4];
+    let mut t_zeta = [[0.0; BLOCK]; 1];
+    // The neighbours' v_a − v_b and m_b, gathered by slot (a loop of its
+    // own: the arithmetic below then vectorises).
+    let mut u = [[0.0; BLOCK]; 4];
+    let mut qs = [0.0; BLOCK];
     let full = k / LANES * LANES;
-    for chunk in (0..full).step_by(LANES) {
-        for l in 0..LANES {
-            term!(l, chunk + l);
+    for start in (0..k).step_by(BLOCK) {
+        let n = BLOCK.min(k - start);
+        let end = start + n;
+        let (r2b, sb) = (&r2s[start..end], &slots[start..end]);
+        let (xb, yb, zb) = (&dx[start..end], &dy[start..end], &dz[start..end]);
+        let [ux, uy, uz, mb] = &mut u;
+        for i in 0..n {
+            let b = index[sb[i] as usize] as usize;
+            let vb = vel[b];
+            ux[i] = va[0] - vb[0];
+            uy[i] = va[1] - vb[1];
+            uz[i] = va[2] - vb[2];
+            mb[i] = mass[b];
+        }
+        let [t_div, t_cx, t_cy, t_cz] = &mut t;
+        for i in 0..n {
+            let q = (r2b[i] * inv_h2).sqrt().min(1.0);
+            qs[i] = q;
+            let md = mb[i] * K::df_over_q(q);
+            t_div[i] = md * (ux[i] * xb[i] + uy[i] * yb[i] + uz[i] * zb[i]);
+            t_cx[i] = md * (uy[i] * zb[i] - uz[i] * yb[i]);
+            t_cy[i] = md * (uz[i] * xb[i] - ux[i] * zb[i]);
+            t_cz[i] = md * (ux[i] * yb[i] - uy[i] * xb[i]);
+        }
+        add_block(&mut acc, &t, start, n, full);
+        if ZETA {
+            let [t_z] = &mut t_zeta;
+            for i in 0..n {
+                let z = mb[i] * soft.table().deps_shape(qs[i]);
+                t_z[i] = if r2b[i] > 0.0 { z } else { 0.0 };
+            }
+            add_block(&mut acc_zeta, &t_zeta, start, n, full);
         }
     }
-    for j in full..k {
-        term!(0, j);
-    }
+    let [div, cx, cy, cz] = acc;
     VelocitySums {
         div: lane_sum(div),
-        curl: norm([lane_sum(curl[0]), lane_sum(curl[1]), lane_sum(curl[2])]),
-        zeta: lane_sum(zeta),
+        curl: norm([lane_sum(cx), lane_sum(cy), lane_sum(cz)]),
+        zeta: lane_sum(acc_zeta[0]),
     }
 }

@@ -101,36 +101,61 @@ struct Gathered {
     /// The correction's operator of each candidate (`FLAG + C::WIDTH`
     /// floats), when the scheme reads b's.
     corr: Vec<f64>,
+    /// m/ρ of each candidate, for the moments (filled only with them).
+    vol: Vec<f64>,
 }
 
 impl Gathered {
     fn fill(&mut self, p: &Particles, pf: &[f64], sigma: f64) {
-        let n = self.idx.len();
-        macro_rules! refill {
-            ($dst:expr, $f:expr) => {{
-                $dst.clear();
-                $dst.reserve(n);
-                for &i in &self.idx {
-                    $dst.push($f(i as usize));
-                }
-            }};
+        let (n, len) = (self.idx.len(), p.len());
+        let idx = &self.idx[..];
+        // A few fields per pass (as the pair loop's pack): with all of
+        // them in one loop their pointers spill to the stack.
+        let [x, y, z] = &mut self.x;
+        let [vx, vy, vz] = &mut self.f.v;
+        for v in [&mut *x, y, z, vx, vy, vz] {
+            v.resize(n, 0.0);
         }
-        for d in 0..3 {
-            refill!(self.x[d], |i: usize| p.pos[i][d]);
-            refill!(self.f.v[d], |i: usize| p.vel[i][d]);
+        let (pos, vel) = (&p.pos[..len], &p.vel[..len]);
+        let [x, y, z] = self.x.each_mut().map(|v| &mut v[..n]);
+        let [vx, vy, vz] = self.f.v.each_mut().map(|v| &mut v[..n]);
+        for (m, &i) in idx.iter().enumerate() {
+            let (r, v) = (pos[i as usize], vel[i as usize]);
+            (x[m], y[m], z[m]) = (r[0], r[1], r[2]);
+            (vx[m], vy[m], vz[m]) = (v[0], v[1], v[2]);
         }
-        refill!(self.h2, |i: usize| p.h[i] * p.h[i]);
         let f = &mut self.f;
-        refill!(f.m, |i: usize| p.mass[i]);
-        refill!(f.inv_h, |i: usize| 1.0 / p.h[i]);
-        refill!(f.norm, |i: usize| sigma / p.h[i].powi(5));
-        refill!(f.pf, |i: usize| pf[i]);
-        refill!(f.c, |i: usize| p.sound_speed[i]);
-        refill!(f.rho, |i: usize| p.rho[i]);
-        refill!(f.alpha, |i: usize| p.alpha[i]);
-        refill!(f.bal, |i: usize| p.balsara[i]);
-        refill!(f.u, |i: usize| p.u[i]);
-        refill!(f.p, |i: usize| p.pressure[i]);
+        for v in [&mut self.h2, &mut f.inv_h, &mut f.norm] {
+            v.resize(n, 0.0);
+        }
+        let (h2, inv_h, norm) = (&mut self.h2[..n], &mut f.inv_h[..n], &mut f.norm[..n]);
+        let h = &p.h[..len];
+        for (m, &i) in idx.iter().enumerate() {
+            let h = h[i as usize];
+            (h2[m], inv_h[m], norm[m]) = (h * h, 1.0 / h, sigma / h.powi(5));
+        }
+        let (m, pfs, c, rho) = (&mut f.m, &mut f.pf, &mut f.c, &mut f.rho);
+        gather(
+            [m, pfs, c, rho],
+            [&p.mass, pf, &p.sound_speed, &p.rho],
+            idx,
+            len,
+        );
+        let (alpha, bal, u, pr) = (&mut f.alpha, &mut f.bal, &mut f.u, &mut f.p);
+        gather(
+            [alpha, bal, u, pr],
+            [&p.alpha, &p.balsara, &p.u, &p.pressure],
+            idx,
+            len,
+        );
+    }
+
+    /// The candidates' volumes m/ρ, once per group rather than once per
+    /// pair.
+    fn fill_volumes(&mut self) {
+        self.vol.clear();
+        let (m, rho) = (&self.f.m, &self.f.rho);
+        self.vol.extend(m.iter().zip(rho).map(|(m, rho)| m / rho));
     }
 
     /// The candidates' f P / ρ² (`pt`) and f G ζ / 2 (`zf`) apart.
@@ -148,6 +173,26 @@ impl Gathered {
             let i = i as usize;
             self.corr
                 .extend_from_slice(&corr[i * stride..(i + 1) * stride]);
+        }
+    }
+}
+
+/// `dst[f][m] = src[f][slot[m]]` for the `m < slot.len()`, every slot
+/// below `n` (the sources' length): the fields of the entries of a list,
+/// side by side.
+#[inline(always)]
+fn gather<const N: usize>(dst: [&mut Vec<f64>; N], src: [&[f64]; N], slot: &[u32], n: usize) {
+    let k = slot.len();
+    let dst = dst.map(|d| {
+        d.resize(k, 0.0);
+        &mut d[..k]
+    });
+    let src = src.map(|s| &s[..n]);
+    for (m, &j) in slot.iter().enumerate() {
+        let j = j as usize;
+        assert!(j < n);
+        for f in 0..N {
+            dst[f][m] = src[f][j];
         }
     }
 }
@@ -226,6 +271,9 @@ pub fn hydro_forces<K: Kernel, B: Boundary, C: Correction, const MOM: bool>(
             }
             if !zf.is_empty() {
                 gath.fill_apart(&pt, &zf);
+            }
+            if MOM {
+                gath.fill_volumes();
             }
             // A plain loop inside the closure, so that the pair loops inline
             // into its AVX2 build (an iterator adapter's own closures would

@@ -39,25 +39,23 @@ impl MomentList {
         let n = g.idx.len();
         let h2 = h * h;
         // The candidates within H, compacted in order (as `select_within`).
-        self.slot.resize(n + 1, 0);
-        let (all, slot) = (&all[..n], &mut self.slot[..n + 1]);
-        let mut k = 0;
-        for (j, &r2) in all.iter().enumerate() {
-            slot[k] = j as u32;
-            k += (r2 < h2) as usize;
-        }
+        let all = &all[..n];
+        let k = crate::simd::slots_below(all, h2, usize::MAX, &mut self.slot);
         let l = &mut self.list;
         let [dx, dy, dz] = &mut l.dx;
         for v in [&mut l.r2, &mut l.w, dx, dy, dz] {
             v.resize(k, 0.0);
         }
+        // Local slices, so that the stores do not reload the Vecs.
         let (xs, ys, zs) = (&g.x[0][..n], &g.x[1][..n], &g.x[2][..n]);
-        let (m, rho) = (&g.f.m[..n], &g.f.rho[..n]);
+        let vol = &g.vol[..n];
         let [dx, dy, dz] = &mut l.dx;
+        let (dx, dy, dz) = (&mut dx[..k], &mut dy[..k], &mut dz[..k]);
+        let (r2, w) = (&mut l.r2[..k], &mut l.w[..k]);
         for (e, &j) in self.slot[..k].iter().enumerate() {
             let j = j as usize;
-            l.r2[e] = all[j];
-            l.w[e] = m[j] / rho[j];
+            r2[e] = all[j];
+            w[e] = vol[j];
             dx[e] = bnd.separation(xs[j] - xa[0], 0);
             dy[e] = bnd.separation(ys[j] - xa[1], 1);
             dz[e] = bnd.separation(zs[j] - xa[2], 2);

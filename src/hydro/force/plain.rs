@@ -19,7 +19,7 @@
 //! not depend on the candidate superset, the group, the rank or the thread.
 
 use super::moments::MomentList;
-use super::{Fields, ForceOut, Gathered, ViscosityParams, LANES};
+use super::{gather, Fields, ForceOut, Gathered, ViscosityParams, LANES};
 use crate::hydro::partition_of_unity::Moments;
 use crate::kernel::Kernel;
 use crate::particles::Particles;
@@ -69,17 +69,10 @@ impl PairBuf {
             let dz = bnd.separation(xa[2] - zs[j], 2);
             *r2 = dx * dx + dy * dy + dz * dz;
         }
-        self.slot.resize(n + 1, 0);
-        let (h2, idx, all) = (&g.h2[..n], &g.idx[..n], &self.all[..n]);
-        let slot = &mut self.slot[..n + 1];
-        let mut k = 0;
-        for j in 0..n {
-            // k ≤ j < n + 1: in bounds.
-            slot[k.min(n)] = j as u32;
-            let inside = all[j] < ha2.max(h2[j]);
-            k += (inside & (idx[j] as usize != a)) as usize;
-        }
-        self.slot.truncate(k);
+        // a's own slot: the candidates come in index order.
+        debug_assert!(g.idx.windows(2).all(|w| w[0] < w[1]));
+        let own = g.idx.binary_search(&(a as u32)).unwrap_or(usize::MAX);
+        crate::simd::slots_below_either(&self.all[..n], &g.h2[..n], ha2, own, &mut self.slot);
     }
 
     /// Pass 3: the pairs' separations and neighbour fields, packed.
@@ -105,40 +98,30 @@ impl PairBuf {
 }
 
 impl Fields {
-    /// `self[m] = from[slot[m]]` for every field (u and P with `COND`), in
-    /// one pass over the slots.
+    /// `self[m] = from[slot[m]]` for every field (u and P with `COND`).
     #[inline(always)]
     fn pack<const COND: bool>(&mut self, from: &Fields, slot: &[u32], n: usize) {
-        let k = slot.len();
-        let [vx, vy, vz] = &mut self.v;
-        resize(
-            &mut [vx, vy, vz, &mut self.m, &mut self.pf, &mut self.inv_h],
-            k,
-        );
-        resize(&mut [&mut self.norm, &mut self.c, &mut self.rho], k);
-        resize(&mut [&mut self.alpha, &mut self.bal], k);
-        if COND {
-            resize(&mut [&mut self.u, &mut self.p], k);
-        }
-        let [vx, vy, vz] = &mut self.v;
-        let (vx, vy, vz) = (&mut vx[..k], &mut vy[..k], &mut vz[..k]);
-        let (m, pf, inv_h) = (&mut self.m[..k], &mut self.pf[..k], &mut self.inv_h[..k]);
-        let (norm, c, rho) = (&mut self.norm[..k], &mut self.c[..k], &mut self.rho[..k]);
-        let (alpha, bal) = (&mut self.alpha[..k], &mut self.bal[..k]);
-        let (u, p) = match COND {
-            true => (&mut self.u[..k], &mut self.p[..k]),
-            false => (&mut self.u[..0], &mut self.p[..0]),
-        };
+        // A few fields per pass: with all eleven in one loop their
+        // pointers spill, and every copy reloads one from the stack.
         let f = from;
-        let (fvx, fvy, fvz) = (&f.v[0][..n], &f.v[1][..n], &f.v[2][..n]);
-        for (i, &j) in slot.iter().enumerate() {
-            let j = j as usize;
-            (vx[i], vy[i], vz[i]) = (fvx[j], fvy[j], fvz[j]);
-            (m[i], pf[i], inv_h[i], norm[i]) = (f.m[j], f.pf[j], f.inv_h[j], f.norm[j]);
-            (c[i], rho[i], alpha[i], bal[i]) = (f.c[j], f.rho[j], f.alpha[j], f.bal[j]);
-            if COND {
-                (u[i], p[i]) = (f.u[j], f.p[j]);
-            }
+        let [vx, vy, vz] = &mut self.v;
+        gather(
+            [vx, vy, vz, &mut self.m],
+            [&f.v[0], &f.v[1], &f.v[2], &f.m],
+            slot,
+            n,
+        );
+        let (pf, inv_h, norm) = (&mut self.pf, &mut self.inv_h, &mut self.norm);
+        gather(
+            [pf, inv_h, norm, &mut self.c],
+            [&f.pf, &f.inv_h, &f.norm, &f.c],
+            slot,
+            n,
+        );
+        let (rho, alpha, bal) = (&mut self.rho, &mut self.alpha, &mut self.bal);
+        gather([rho, alpha, bal], [&f.rho, &f.alpha, &f.bal], slot, n);
+        if COND {
+            gather([&mut self.u, &mut self.p], [&f.u, &f.p], slot, n);
         }
     }
 }
