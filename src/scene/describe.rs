@@ -65,7 +65,11 @@ impl RunPlan {
                 }
             );
         }
-        let _ = writeln!(s, "ranks      {ranks} × {threads} thread(s)");
+        let _ = writeln!(
+            s,
+            "ranks      {ranks} × {threads} thread(s), pair loops at SIMD level {}",
+            crate::simd::level().name()
+        );
         let time = &self.loaded.scene.time;
         let steps = match time.max_dt {
             Some(dt) if time.end > 0.0 => (time.end / dt).ceil().max(1.0),
@@ -197,13 +201,15 @@ impl RunPlan {
     pub fn summary(&self, ranks: usize, threads: usize, pipeline: &[StageId]) -> String {
         let stages: Vec<&str> = pipeline.iter().map(|s| s.name()).collect();
         let mut s = format!(
-            "consph {}: N = {}, n = {:.2} ({}), {} rank(s) × {} thread(s)\n  pipeline: {}\n",
+            "consph {}: N = {}, n = {:.2} ({}), {} rank(s) × {} thread(s), SIMD {}\n  \
+             pipeline: {}\n",
             self.name,
             self.n_particles,
             self.n_neighbours,
             self.loaded.scene.sph.kernel.name(),
             ranks,
             threads,
+            crate::simd::level().name(),
             stages.join(" → ")
         );
         if units_from_cloud(&self.loaded.scene) {

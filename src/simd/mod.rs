@@ -27,6 +27,18 @@ pub enum Level {
     Avx512,
 }
 
+impl Level {
+    /// The name `CONSPH_SIMD` takes for this level, as the run header
+    /// prints it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Level::Baseline => "baseline",
+            Level::Avx2 => "avx2",
+            Level::Avx512 => "avx512",
+        }
+    }
+}
+
 /// The widest [`Level`] this CPU has.
 fn detected() -> Level {
     #[cfg(target_arch = "x86_64")]
