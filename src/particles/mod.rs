@@ -12,6 +12,7 @@
 
 use crate::math::Vec3;
 
+mod cycles;
 #[macro_use]
 mod declare;
 mod pack;
