@@ -218,15 +218,14 @@ impl State {
         self.halo.locals(&self.parts)
     }
 
-    /// This rank's particles, out of the store (without a copy when there
-    /// are no ghosts); the store is left empty.
+    /// This rank's particles, out of the store, the ghosts cut off in
+    /// place (no copy); the store is left empty.
     pub fn take_locals(&mut self) -> Particles {
-        let p = match self.halo.n_ghosts() {
-            0 => std::mem::take(&mut self.parts),
-            _ => self.halo.locals(&self.parts),
-        };
-        self.parts = Particles::default();
-        p
+        let all = std::mem::take(&mut self.parts);
+        match self.halo.n_ghosts() {
+            0 => all,
+            _ => self.halo.into_locals(all),
+        }
     }
 
     /// The store's flags of the particles whose step ends now (ghosts
