@@ -52,14 +52,6 @@ fn cell(p: Vec3, sim_box: &SimBox) -> [u32; 3] {
 
 /// Skilling's AxesToTranspose for 3 dimensions and `KEY_BITS` bits: the
 /// coordinates become the transposed Hilbert index, in place.
-///
-/// Written without branches: each of Skilling's tests on a coordinate's
-/// bit becomes a mask, all ones where the bit is set, and both of its
-/// branches are applied through the mask and its complement. The same
-/// integer operations on the same bits, so the same index; a branch on
-/// random bits mispredicts half the time, and the key is computed for
-/// every particle at every sort. `tests::branch_free_transpose_is_skillings`
-/// compares it with the algorithm as the paper writes it.
 #[inline]
 fn axes_to_transpose(x: &mut [u32; 3]) {
     let m = 1u32 << (KEY_BITS - 1);
@@ -68,13 +60,13 @@ fn axes_to_transpose(x: &mut [u32; 3]) {
     while q > 1 {
         let p = q - 1;
         for i in 0..3 {
-            // Bit q of x[i] set: invert the low bits of x[0]; else
-            // exchange the low bits of x[0] and x[i].
-            let set = ((x[i] & q) != 0) as u32;
-            let invert = set.wrapping_neg();
-            let t = (x[0] ^ x[i]) & p & !invert;
-            x[0] ^= (p & invert) ^ t;
-            x[i] ^= t;
+            if x[i] & q != 0 {
+                x[0] ^= p;
+            } else {
+                let t = (x[0] ^ x[i]) & p;
+                x[0] ^= t;
+                x[i] ^= t;
+            }
         }
         q >>= 1;
     }
@@ -84,7 +76,9 @@ fn axes_to_transpose(x: &mut [u32; 3]) {
     let mut t = 0;
     let mut q = m;
     while q > 1 {
-        t ^= (q - 1) & (((x[2] & q) != 0) as u32).wrapping_neg();
+        if x[2] & q != 0 {
+            t ^= q - 1;
+        }
         q >>= 1;
     }
     for v in x.iter_mut() {
@@ -174,66 +168,5 @@ mod tests {
         let top = curve_key([1.0, 1.0, 1.0], &b);
         assert_eq!(top, curve_key([0.999_999_99; 3], &b));
         assert!(top < 1 << 63);
-    }
-
-    /// Skilling's AxesToTranspose (2004, §3, the C listing) as the paper
-    /// writes it, with its branches, for n = 3 and b = `KEY_BITS`.
-    fn skilling_axes_to_transpose(x: &mut [u32; 3]) {
-        let m = 1u32 << (KEY_BITS - 1);
-        let mut q = m;
-        while q > 1 {
-            let p = q - 1;
-            for i in 0..3 {
-                if x[i] & q != 0 {
-                    x[0] ^= p;
-                } else {
-                    let t = (x[0] ^ x[i]) & p;
-                    x[0] ^= t;
-                    x[i] ^= t;
-                }
-            }
-            q >>= 1;
-        }
-        for i in 1..3 {
-            x[i] ^= x[i - 1];
-        }
-        let mut t = 0;
-        let mut q = m;
-        while q > 1 {
-            if x[2] & q != 0 {
-                t ^= q - 1;
-            }
-            q >>= 1;
-        }
-        for v in x.iter_mut() {
-            *v ^= t;
-        }
-    }
-
-    /// The branch-free transpose gives Skilling's index on the grid's
-    /// corners and edges and on a million pseudo-random cells.
-    #[test]
-    fn branch_free_transpose_is_skillings() {
-        let top = (1u32 << KEY_BITS) - 1;
-        let mut cells = vec![[0, 0, 0], [top; 3], [top, 0, 0], [0, top, 0], [0, 0, top]];
-        // SplitMix64 (Steele, Lea & Flood 2014), 21 bits per coordinate.
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-            z ^ (z >> 31)
-        };
-        for _ in 0..1_000_000 {
-            let r = next();
-            cells.push([0, 21, 42].map(|s| ((r >> s) as u32) & top));
-        }
-        for c in cells {
-            let (mut ours, mut paper) = (c, c);
-            axes_to_transpose(&mut ours);
-            skilling_axes_to_transpose(&mut paper);
-            assert_eq!(ours, paper, "cell {c:?}");
-        }
     }
 }
