@@ -201,19 +201,34 @@ fn failed_write_leaves_no_partial_snapshot() {
 #[test]
 fn every_simd_level_gives_the_same_bits() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    #[cfg(target_arch = "x86_64")]
-    let wide = {
-        use std::arch::is_x86_feature_detected as has;
-        let avx512 = has!("avx512f") && has!("avx512vl") && has!("avx512dq") && has!("avx512bw");
-        [has!("avx2"), has!("avx2") && avx512]
-    };
-    #[cfg(not(target_arch = "x86_64"))]
-    let wide = [false, false];
-    for (level, has) in ["avx2", "avx512"].iter().zip(wide) {
-        if !has {
-            eprintln!("note: this CPU has no {level}: that level runs the next narrower build");
+    // The level each CONSPH_SIMD value runs at, as `consph check` reports
+    // it: baseline must run the baseline build (else the comparison is of
+    // one build with itself), and a level the CPU lacks runs the widest
+    // it has.
+    let sod = root.join("problems").join("sod.toml");
+    let mut ran = Vec::new();
+    for simd in ["baseline", "avx2", "avx512"] {
+        let mut c = consph();
+        c.args(["check", sod.to_str().unwrap()])
+            .env("CONSPH_SIMD", simd);
+        let o = output(c);
+        assert!(o.status.success(), "check {simd}: {}", stderr(&o));
+        let text = String::from_utf8_lossy(&o.stdout).into_owned();
+        let level = text
+            .split("pair loops at SIMD level ")
+            .nth(1)
+            .and_then(|rest| rest.split_whitespace().next())
+            .unwrap_or_else(|| panic!("check {simd} names no SIMD level:\n{text}"))
+            .to_string();
+        if level != simd {
+            eprintln!("note: this CPU has no {simd}: that level runs the {level} build");
         }
+        ran.push(level);
     }
+    assert_eq!(
+        ran[0], "baseline",
+        "CONSPH_SIMD=baseline must cap the build"
+    );
     let d = scratch("simd");
     let cases: [(&str, &[&str], &str); 2] = [
         (

@@ -45,11 +45,6 @@ impl Cycles {
         c
     }
 
-    /// True when the permutation moves nothing.
-    pub fn is_identity(&self) -> bool {
-        self.ends.is_empty()
-    }
-
     /// `v[k] = old v[order[k]]` for every k, in place: along each cycle
     /// s → order[s] → ..., each entry takes the next one's value before
     /// that one is overwritten, and the last takes the first's.
@@ -82,8 +77,9 @@ mod tests {
             let c = Cycles::of(order);
             c.apply(&mut v);
             assert_eq!(v, want, "order {order:?}");
-            let identity = order.iter().enumerate().all(|(k, &i)| k == i);
-            assert_eq!(c.is_identity(), identity);
+            // Fixed points are left out: the identity has no cycle.
+            let moved = order.iter().enumerate().filter(|(k, &i)| *k != i).count();
+            assert_eq!(c.idx.len(), moved, "order {order:?}");
         }
         fn all(prefix: &mut Vec<usize>, n: usize) {
             if prefix.len() == n {

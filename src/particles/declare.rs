@@ -278,14 +278,12 @@ macro_rules! particle_fields {
             /// Reorders every field in place: particle k becomes the old
             /// particle `order[k]` (a permutation of the store). The
             /// permutation's cycles are found once and applied to each
-            /// field where it moves entries, with no copy of any field
+            /// field where it moves entries (the identity touches none),
+            /// with no copy of any field
             /// ([`Cycles`](crate::particles::cycles::Cycles)).
             pub fn reorder(&mut self, order: &[usize]) {
                 assert_eq!(order.len(), self.len(), "reorder: one index per particle");
                 let cycles = crate::particles::cycles::Cycles::of(order);
-                if cycles.is_identity() {
-                    return;
-                }
                 $( if !self.$name.is_empty() {
                     cycles.apply(&mut self.$name);
                 } )*

@@ -28,6 +28,9 @@ pub enum Level {
 }
 
 impl Level {
+    /// Every level, narrowest first.
+    pub const ALL: [Level; 3] = [Level::Baseline, Level::Avx2, Level::Avx512];
+
     /// The name `CONSPH_SIMD` takes for this level, as the run header
     /// prints it.
     pub fn name(self) -> &'static str {
@@ -64,17 +67,19 @@ fn detected() -> Level {
 pub fn level() -> Level {
     static CHOICE: OnceLock<Level> = OnceLock::new();
     *CHOICE.get_or_init(|| {
+        let widest = Level::Avx512;
         let cap = match std::env::var("CONSPH_SIMD").as_deref() {
-            Ok("baseline") => Level::Baseline,
-            Ok("avx2") => Level::Avx2,
-            Ok("avx512" | "auto") | Err(_) => Level::Avx512,
-            Ok(other) => {
-                eprintln!(
-                    "warning: CONSPH_SIMD={other} is none of baseline, avx2, avx512 or auto: \
-                     taking auto (the widest the CPU has)"
-                );
-                Level::Avx512
-            }
+            Ok("auto") | Err(_) => widest,
+            Ok(other) => match Level::ALL.into_iter().find(|l| l.name() == other) {
+                Some(l) => l,
+                None => {
+                    eprintln!(
+                        "warning: CONSPH_SIMD={other} is none of baseline, avx2, avx512 or \
+                         auto: taking auto (the widest the CPU has)"
+                    );
+                    widest
+                }
+            },
         };
         detected().min(cap)
     })
