@@ -149,14 +149,19 @@ impl Halo {
 
     /// Widens the halo with the scatter side of symmetric loops: every
     /// particle b of this rank whose own ball (x_b, H_b) reaches a group of
-    /// another rank goes there (if not already). `groups` are this rank's
-    /// groups (indices into `store[self.local]`, with final H).
+    /// another rank among that rank's `groups` goes there (if not already).
+    /// `groups` are the groups this rank asks for (its active ones),
+    /// `own_groups` all of its groups; both index `store[self.local]`,
+    /// which holds the final H. The particles tested are those a tree
+    /// over `own_groups` finds near the other rank's groups, not all of
+    /// them: a step's cost follows its active groups.
     pub fn widen_scatter<B: Boundary>(
         &mut self,
         comm: &Comm,
         bnd: &B,
         store: Particles,
         groups: &[Group],
+        own_groups: &[Group],
     ) -> Particles {
         let p = comm.size();
         if p == 1 {
@@ -172,6 +177,8 @@ impl Halo {
         let boxes = comm.all_gather_u64(&words);
         let local = self.local.clone();
         let (pos, h) = (&store.pos[local.clone()], &store.h[local]);
+        debug_assert_eq!(own_groups.last().map_or(0, |g| g.end), pos.len());
+        let mine = ScatterTree::build(own_groups, h);
         let fresh: Vec<Vec<usize>> = boxes
             .iter()
             .enumerate()
@@ -197,7 +204,12 @@ impl Halo {
                 for &i in &self.send[rank] {
                     sent[i] = true;
                 }
-                (0..pos.len())
+                // The groups of mine near some group of theirs, then the
+                // exact test on their particles alone.
+                let near = mine.groups_reaching(bnd, &tree, REQUEST_SLACK);
+                let candidates: Vec<usize> =
+                    near.iter().flat_map(|&k| own_groups[k].range()).collect();
+                candidates
                     .into_par_iter()
                     .filter(|&i| {
                         !sent[i] && tree.any_within(bnd, pos[i], h[i] * (1.0 + REQUEST_SLACK))
@@ -233,36 +245,47 @@ impl Halo {
             }
         }
         // The new store: per rank, the ghosts held and those received, in
-        // the order of their indices there (the order `refresh` sends in);
-        // this rank's particles in their place, cut out of the old store in
-        // place and framed by the ghosts one field at a time (never two
-        // copies of the store at once).
-        let (mut front, mut back) = (Particles::default(), Particles::default());
-        let mut counts = vec![0; p];
-        for (rank, words) in in_ghosts.iter().enumerate() {
-            if rank == me {
-                continue;
-            }
-            let mut ghosts = store.select(&self.ghost_ranges[rank].clone().collect::<Vec<_>>());
-            if !words.is_empty() {
-                ghosts.push_ghosts(words);
-                let origin = &mut self.ghost_origin[rank];
-                origin.extend_from_slice(&in_origin[rank]);
-                let mut order: Vec<usize> = (0..origin.len()).collect();
-                order.sort_unstable_by_key(|&k| origin[k]);
-                ghosts.permute(&order);
-                *origin = order.iter().map(|&k| origin[k]).collect();
-            }
-            counts[rank] = ghosts.len();
-            let side = if rank < me { &mut front } else { &mut back };
-            match side.is_empty() {
-                true => *side = ghosts,
-                false => side.append(&ghosts),
-            }
-        }
+        // the order of their indices there (the order `refresh` sends in).
+        // Only a side (the ghosts before or after this rank's particles)
+        // that received some is rebuilt, and put in place in the store:
+        // this rank's particles are neither copied nor moved for ghosts
+        // after them, and moved once, in place, for ghosts before them.
+        let changed = |r: Range<usize>| r.filter(|&k| k != me).any(|k| !in_ghosts[k].is_empty());
+        let (front_changed, back_changed) = (changed(0..me), changed(me + 1..p));
+        let mut store = store;
+        let mut counts: Vec<usize> = self.ghost_ranges.iter().map(|r| r.len()).collect();
         counts[me] = self.local.len();
-        let mut next = self.into_locals(store);
-        next.between(&front, &back);
+        let mut side = |ranks: Range<usize>, counts: &mut [usize]| {
+            let mut out = Particles::default();
+            for rank in ranks {
+                let mut ghosts = store.select(&self.ghost_ranges[rank].clone().collect::<Vec<_>>());
+                let words = &in_ghosts[rank];
+                if !words.is_empty() {
+                    ghosts.push_ghosts(words);
+                    let origin = &mut self.ghost_origin[rank];
+                    origin.extend_from_slice(&in_origin[rank]);
+                    let mut order: Vec<usize> = (0..origin.len()).collect();
+                    order.sort_unstable_by_key(|&k| origin[k]);
+                    ghosts.permute(&order);
+                    *origin = order.iter().map(|&k| origin[k]).collect();
+                }
+                counts[rank] = ghosts.len();
+                match out.is_empty() {
+                    true => out = ghosts,
+                    false => out.append(&ghosts),
+                }
+            }
+            out
+        };
+        let front = front_changed.then(|| side(0..me, &mut counts));
+        let back = back_changed.then(|| side(me + 1..p, &mut counts));
+        if let Some(back) = back {
+            store.keep_range(0..self.local.end);
+            store.append(&back);
+        }
+        if let Some(front) = front {
+            store.replace_front(self.local.start, &front);
+        }
         let mut start = 0;
         for (rank, &n) in counts.iter().enumerate() {
             match rank == me {
@@ -271,7 +294,7 @@ impl Halo {
             }
             start += n;
         }
-        next
+        store
     }
 
     /// This rank's particles to read: the combined store itself where it

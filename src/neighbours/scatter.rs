@@ -43,6 +43,11 @@ pub struct NodeRanges {
     pub hi: Vec<f64>,
 }
 
+/// The relative margin of [`ScatterTree::groups_reaching`] on its radii:
+/// far above the rounding of a box (1e-16 of the coordinates), far below
+/// any H's share of them.
+const REACH_MARGIN: f64 = 1e-6;
+
 /// The tree over all groups of a store, with per-node largest H.
 #[derive(Debug, Clone, Default)]
 pub struct ScatterTree {
@@ -204,18 +209,55 @@ impl ScatterTree {
         r
     }
 
-    /// Whether any group lies within `radius` of `x` (box distance): used
-    /// to find the particles whose own H reaches another rank's groups.
-    pub fn any_within<B: Boundary>(&self, bnd: &B, x: Vec3, radius: f64) -> bool {
-        if self.nodes.is_empty() {
-            return false;
-        }
-        let r2 = radius * radius;
-        let mut stack = vec![0u32];
+    /// The groups (indices into the tree's groups, ascending) that may
+    /// hold a particle b whose ball of radius H_b (1 + `slack`) reaches a
+    /// group of `theirs`: a node of this tree is passed over when no group
+    /// of `theirs` lies within its largest H of its box, compared with a
+    /// relative margin of [`REACH_MARGIN`] on the radius (so that no
+    /// rounding of a box can drop a particle). The caller tests the
+    /// particles of the groups returned exactly.
+    pub fn groups_reaching<B: Boundary>(
+        &self,
+        bnd: &B,
+        theirs: &ScatterTree,
+        slack: f64,
+    ) -> Vec<usize> {
+        let f = (1.0 + slack) * (1.0 + REACH_MARGIN);
+        let mut out = Vec::new();
+        let mut stack = match self.nodes.is_empty() {
+            true => Vec::new(),
+            false => vec![0u32],
+        };
         while let Some(at) = stack.pop() {
             let n = &self.nodes[at as usize];
             let (c, w) = n.centre_half();
-            if box_gap2(bnd, x, [0.0; 3], c, w) >= r2 {
+            if !theirs.any_box_within(bnd, c, w, n.hmax * f) {
+                continue;
+            }
+            match n.is_leaf() {
+                true => out.push(n.first as usize),
+                false => {
+                    // Left on top: the groups come in index order.
+                    stack.push(n.right);
+                    stack.push(n.left);
+                }
+            }
+        }
+        out
+    }
+
+    /// Whether any group lies within `radius` of the box (centre `c`,
+    /// half-widths `w`), box to box.
+    pub fn any_box_within<B: Boundary>(&self, bnd: &B, c: Vec3, w: Vec3, radius: f64) -> bool {
+        let r2 = radius * radius;
+        let mut stack = match self.nodes.is_empty() {
+            true => Vec::new(),
+            false => vec![0u32],
+        };
+        while let Some(at) = stack.pop() {
+            let n = &self.nodes[at as usize];
+            let (cn, wn) = n.centre_half();
+            if box_gap2(bnd, c, w, cn, wn) >= r2 {
                 continue;
             }
             if n.is_leaf() {
@@ -225,6 +267,12 @@ impl ScatterTree {
             stack.push(n.right);
         }
         false
+    }
+
+    /// Whether any group lies within `radius` of `x` (box distance): used
+    /// to find the particles whose own H reaches another rank's groups.
+    pub fn any_within<B: Boundary>(&self, bnd: &B, x: Vec3, radius: f64) -> bool {
+        self.any_box_within(bnd, x, [0.0; 3], radius)
     }
 }
 
@@ -305,6 +353,96 @@ mod tests {
             }
             assert!(pairs > 5 * n, "too few pairs to test: {pairs}");
         }
+    }
+
+    /// `groups_reaching` against the test it stands in for (a particle
+    /// whose ball (x_b, H_b (1 + slack)) reaches one of the other rank's
+    /// group boxes, `any_within` over their tree, as the halo asks): every
+    /// such particle lies in a group returned, the groups come in index
+    /// order, and the far side of the set is left out. H varies
+    /// tenfold; their groups fill one corner, as another rank's
+    /// active groups would.
+    #[test]
+    fn groups_reaching_keep_every_particle_that_reaches_theirs() {
+        let mut rng = crate::problems::Rng::new(11);
+        let n = 3000;
+        let raw: Vec<Vec3> = (0..n)
+            .map(|_| [rng.uniform(), rng.uniform(), rng.uniform()])
+            .collect();
+        let h_raw: Vec<f64> = raw
+            .iter()
+            .map(|x| 0.004 * 10f64.powf(0.5 * x[0] + 0.5 * rng.uniform()))
+            .collect();
+        let their_raw: Vec<Vec3> = (0..400)
+            .map(|_| [0.25 * rng.uniform(), 0.3 * rng.uniform(), rng.uniform()])
+            .collect();
+        let b = SimBox {
+            lo: [0.0; 3],
+            size: [1.0; 3],
+            periodic: false,
+        };
+        let grouped = |x: &[Vec3]| {
+            let ids: Vec<u64> = (0..x.len() as u64).collect();
+            let (keys, order) = sort_order(x, &ids, &b);
+            let p: Vec<Vec3> = order.iter().map(|&i| x[i]).collect();
+            (build_groups(&keys, &p, 16), p, order)
+        };
+        let (groups, p, order) = grouped(&raw);
+        let h: Vec<f64> = order.iter().map(|&i| h_raw[i]).collect();
+        let mine = ScatterTree::build(&groups, &h);
+        // Their groups as they arrive: boxes without members here.
+        let (theirs, _, _) = grouped(&their_raw);
+        let boxes: Vec<Group> = theirs
+            .iter()
+            .map(|g| Group {
+                start: 0,
+                end: 0,
+                ..*g
+            })
+            .collect();
+        let tree = ScatterTree::build(&boxes, &[]);
+        let slack = 1e-9;
+        fn check<B: Boundary>(
+            bnd: &B,
+            mine: &ScatterTree,
+            tree: &ScatterTree,
+            groups: &[Group],
+            p: &[Vec3],
+            h: &[f64],
+            slack: f64,
+        ) -> (usize, usize) {
+            let got = mine.groups_reaching(bnd, tree, slack);
+            assert!(got.windows(2).all(|w| w[0] < w[1]), "index order");
+            let kept: Vec<bool> = {
+                let mut k = vec![false; p.len()];
+                for &g in &got {
+                    k[groups[g].range()].fill(true);
+                }
+                k
+            };
+            let mut reaching = 0;
+            for i in 0..p.len() {
+                if tree.any_within(bnd, p[i], h[i] * (1.0 + slack)) {
+                    reaching += 1;
+                    assert!(
+                        kept[i],
+                        "particle {i} reaches their groups but was left out"
+                    );
+                }
+            }
+            (got.len(), reaching)
+        }
+        let (open_groups, open_reaching) = check(&Open, &mine, &tree, &groups, &p, &h, slack);
+        let per = Periodic { size: [1.0; 3] };
+        let (per_groups, per_reaching) = check(&per, &mine, &tree, &groups, &p, &h, slack);
+        // Measured: 165 of the 3000 reach their groups in the open box and
+        // 180 in the periodic one (through the images), kept in 38 and 61
+        // of the 271 groups: something to find, and most groups left out.
+        assert!(open_reaching > 50 && per_reaching >= open_reaching);
+        assert!(
+            open_groups < 115 && per_groups < 183,
+            "{open_groups}, {per_groups}"
+        );
     }
 
     /// A pruned query is the full query less particles of skipped nodes

@@ -203,7 +203,7 @@ impl FieldInfo {
 /// `/// doc` `name: Type = default, Family, ghost = bool, record = bool;`
 /// in record order. Generates the struct (one `pub Vec` per field and the
 /// `families` it holds), `FIELDS`, `zeroed`, `with_families`, `select`,
-/// `append`, the in-place `reorder`, `keep_range` and `between`, and the
+/// `append`, the in-place `reorder`, `keep_range` and `replace_front`, and the
 /// ghost and record packing.
 macro_rules! particle_fields {
     ($(
@@ -298,20 +298,18 @@ macro_rules! particle_fields {
                 } )*
             }
 
-            /// `front`, then this store's particles, then `back` (stores of
-            /// the same families), built one field at a time, so that only
-            /// one field's copy is held beside the stores.
-            pub fn between(&mut self, front: &Particles, back: &Particles) {
-                if front.is_empty() && back.is_empty() {
+            /// Replaces the first `n` particles with those of `front` (a
+            /// store of the same families, unless this store is empty: it
+            /// becomes `front`), in place: the rest move once, within each
+            /// field's allocation where it has room.
+            pub fn replace_front(&mut self, n: usize, front: &Particles) {
+                if self.is_empty() {
+                    *self = front.clone();
                     return;
                 }
-                let n = front.len() + self.len() + back.len();
-                $( if !self.$name.is_empty() || !front.$name.is_empty() || !back.$name.is_empty() {
-                    let mut v = Vec::with_capacity(n);
-                    v.extend_from_slice(&front.$name);
-                    v.extend_from_slice(&self.$name);
-                    v.extend_from_slice(&back.$name);
-                    self.$name = v;
+                assert_eq!(self.families, front.families, "replace_front: other families");
+                $( if !self.$name.is_empty() || !front.$name.is_empty() {
+                    self.$name.splice(..n, front.$name.iter().copied());
                 } )*
             }
 

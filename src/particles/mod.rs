@@ -179,9 +179,19 @@ mod tests {
             let mut q = p.clone();
             q.keep_range(1..4);
             assert_eq!(q, p.select(&[1, 2, 3]));
+            // The halo's merge: a longer and a shorter front, then a back.
             let mut q = p.select(&[2, 3]);
-            q.between(&p.select(&[0, 1]), &p.select(&[4]));
-            assert_eq!(q, p);
+            q.replace_front(0, &p.select(&[0, 1]));
+            assert_eq!(q, p.select(&[0, 1, 2, 3]));
+            q.replace_front(2, &p.select(&[1]));
+            assert_eq!(q, p.select(&[1, 2, 3]));
+            q.keep_range(0..2);
+            q.append(&p.select(&[3, 4]));
+            assert_eq!(q, p.select(&[1, 2, 3, 4]));
+            // A rank without particles of its own.
+            let mut e = Particles::default();
+            e.replace_front(0, &p);
+            assert_eq!(e, p);
         }
     }
 }

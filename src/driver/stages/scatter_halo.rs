@@ -44,7 +44,9 @@ impl<K: Kernel, B: Boundary> Stage<K, B> for ScatterHaloStage {
             .filter(|g| g.range().any(|i| store.tick_end[own.start + i] == tick))
             .copied()
             .collect();
-        st.parts = st.halo.widen_scatter(cx.comm, &cx.bnd, store, &active);
+        st.parts = st
+            .halo
+            .widen_scatter(cx.comm, &cx.bnd, store, &active, &st.groups);
         let p = &mut st.parts;
         // Velocities travel with the ghosts (the owners' drift is done).
         st.halo.refresh(
