@@ -223,7 +223,7 @@ impl Halo {
     /// Sends `fresh[r]` (indices into this rank's particles, ascending, not
     /// sent before) to each rank r as ghosts, receives theirs, and returns
     /// the store with every rank's ghosts merged in that rank's order.
-    fn add(&mut self, comm: &Comm, store: Particles, fresh: Vec<Vec<usize>>) -> Particles {
+    fn add(&mut self, comm: &Comm, mut store: Particles, fresh: Vec<Vec<usize>>) -> Particles {
         let p = comm.size();
         let me = comm.rank();
         let mut out_ghosts = vec![Vec::new(); p];
@@ -250,9 +250,8 @@ impl Halo {
         // that received some is rebuilt, and put in place in the store:
         // this rank's particles are neither copied nor moved for ghosts
         // after them, and moved once, in place, for ghosts before them.
-        let changed = |r: Range<usize>| r.filter(|&k| k != me).any(|k| !in_ghosts[k].is_empty());
+        let changed = |mut r: Range<usize>| r.any(|k| !in_ghosts[k].is_empty());
         let (front_changed, back_changed) = (changed(0..me), changed(me + 1..p));
-        let mut store = store;
         let mut counts: Vec<usize> = self.ghost_ranges.iter().map(|r| r.len()).collect();
         counts[me] = self.local.len();
         let mut side = |ranks: Range<usize>, counts: &mut [usize]| {
