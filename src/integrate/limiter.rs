@@ -161,45 +161,62 @@ fn spread_limits<B: Boundary>(
     let limit: Vec<AtomicU64> = (0..pos.len())
         .map(|_| AtomicU64::new(f64::INFINITY.to_bits()))
         .collect();
-    let theirs: Vec<f64> = all
-        .par_chunks_exact(5)
-        .map_init(Vec::new, |cand, s| {
-            let (xs, hs, ss) = ([s[0], s[1], s[2]], s[3], s[4]);
-            let g = Group {
-                start: 0,
-                end: 0,
-                centre: xs,
-                extent: 0.0,
-                half: [0.0; 3],
-            };
-            cand.clear();
-            // A node whose steps all lie within the factor of the
-            // source's, either way, holds no pair that bounds.
-            let quiet = |k: usize| ranges.hi[k] <= factor * ss && factor * ranges.lo[k] >= ss;
-            tree.candidates_pruned(bnd, &g, hs, pos, h, quiet, cand);
-            let mut own_limit = f64::INFINITY;
-            for &b in cand.iter() {
-                let b = b as usize;
-                if !own.contains(&b) {
-                    continue;
+    let batches = source_batches(&all);
+    let theirs: Vec<f64> = batches
+        .par_iter()
+        .map_init(Vec::new, |cand, batch| {
+            let src = |k: usize| &all[5 * k..5 * k + 5];
+            // One descent for the batch: its sources' box, their largest H,
+            // and a node passed over only when it is quiet for every one.
+            let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+            let (mut h_max, mut s_min, mut s_max) = (0.0f64, f64::INFINITY, 0.0f64);
+            for k in batch.clone() {
+                let s = src(k);
+                for d in 0..3 {
+                    lo[d] = lo[d].min(s[d]);
+                    hi[d] = hi[d].max(s[d]);
                 }
-                let r2: f64 = (0..3)
-                    .map(|d| bnd.separation(xs[d] - pos[b][d], d).powi(2))
-                    .sum();
-                // r = 0 is the source itself: coincident particles are
-                // refused at the decomposition.
-                if r2 == 0.0 || r2 >= (hs * hs).max(h[b] * h[b]) {
-                    continue;
-                }
-                if step[b] > factor * ss {
-                    limit[b].fetch_min((factor * ss).to_bits(), Ordering::Relaxed);
-                }
-                if factor * step[b] < ss {
-                    own_limit = own_limit.min(factor * step[b]);
-                }
+                h_max = h_max.max(s[3]);
+                s_min = s_min.min(s[4]);
+                s_max = s_max.max(s[4]);
             }
-            own_limit
+            let g = batch_group(lo, hi);
+            cand.clear();
+            // A node whose steps all lie within the factor of every
+            // source's, either way, holds no pair that bounds.
+            let quiet = |k: usize| ranges.hi[k] <= factor * s_min && factor * ranges.lo[k] >= s_max;
+            tree.candidates_pruned(bnd, &g, h_max, pos, h, quiet, cand);
+            batch
+                .clone()
+                .map(|k| {
+                    let s = src(k);
+                    let (xs, hs, ss) = ([s[0], s[1], s[2]], s[3], s[4]);
+                    let mut own_limit = f64::INFINITY;
+                    for &b in cand.iter() {
+                        let b = b as usize;
+                        if !own.contains(&b) {
+                            continue;
+                        }
+                        let r2: f64 = (0..3)
+                            .map(|d| bnd.separation(xs[d] - pos[b][d], d).powi(2))
+                            .sum();
+                        // r = 0 is the source itself: coincident particles
+                        // are refused at the decomposition.
+                        if r2 == 0.0 || r2 >= (hs * hs).max(h[b] * h[b]) {
+                            continue;
+                        }
+                        if step[b] > factor * ss {
+                            limit[b].fetch_min((factor * ss).to_bits(), Ordering::Relaxed);
+                        }
+                        if factor * step[b] < ss {
+                            own_limit = own_limit.min(factor * step[b]);
+                        }
+                    }
+                    own_limit
+                })
+                .collect::<Vec<f64>>()
         })
+        .flatten()
         .collect();
     let mut limit: Vec<f64> = limit
         .into_iter()
@@ -219,6 +236,137 @@ fn spread_limits<B: Boundary>(
     }
     limit
 }
+/// Sources that share a descent in [`spread_limits`]: at most this many.
+const SPREAD_BATCH: usize = 16;
+
+/// The runs of consecutive sources (`all`: five words each, x, H, step)
+/// that share one descent of the scatter tree: a run grows while every
+/// edge of its sources' bounding box stays within the smallest H among
+/// them, so that its query is little wider than each source's (an
+/// owner's sources come in index order, which is key order: neighbours
+/// in space mostly follow each other). Any grouping gives the same bounds:
+/// each source is still tested against every particle it could pair with.
+fn source_batches(all: &[f64]) -> Vec<Range<usize>> {
+    let n = all.len() / 5;
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k < n {
+        let mut lo = [all[5 * k], all[5 * k + 1], all[5 * k + 2]];
+        let mut hi = lo;
+        let mut h_min = all[5 * k + 3];
+        let mut end = k + 1;
+        while end < n && end - k < SPREAD_BATCH {
+            let s = &all[5 * end..5 * end + 5];
+            let h = h_min.min(s[3]);
+            let fits = (0..3).all(|d| hi[d].max(s[d]) - lo[d].min(s[d]) <= h);
+            if !fits {
+                break;
+            }
+            for d in 0..3 {
+                lo[d] = lo[d].min(s[d]);
+                hi[d] = hi[d].max(s[d]);
+            }
+            h_min = h;
+            end += 1;
+        }
+        out.push(k..end);
+        k = end;
+    }
+    out
+}
+
+/// A query group for the box [`lo`, `hi`] of a batch of sources, its
+/// half-widths padded by 1e-12 of the coordinates, so that no rounding of
+/// its centre leaves a source outside.
+fn batch_group(lo: Vec3, hi: Vec3) -> Group {
+    let centre = [0, 1, 2].map(|d| 0.5 * (lo[d] + hi[d]));
+    let half = [0, 1, 2].map(|d| 0.5 * (hi[d] - lo[d]) + 1e-12 * (lo[d].abs() + hi[d].abs()));
+    Group {
+        start: 0,
+        end: 0,
+        centre,
+        extent: crate::math::norm(half),
+        half,
+    }
+}
+
+/// Per-thread buffers of [`neighbour_limits`]: a group's active members,
+/// the candidates that matter with their positions, H² and steps side by
+/// side, and the smallest bound its members set on each.
+#[derive(Default)]
+struct Scratch {
+    members: Vec<usize>,
+    cand: Vec<u32>,
+    x: [Vec<f64>; 3],
+    h2: Vec<f64>,
+    step: Vec<f64>,
+    bound: Vec<f64>,
+}
+
+/// Lanes of [`Scratch::pair_bounds`]'s running minimum.
+const MIN_LANES: usize = 8;
+
+impl Scratch {
+    /// The fields of the candidates that matter, those whose step lies out
+    /// of the factor `f` of some member's (steps between `s_min` and
+    /// `s_max`): `cand` keeps only them, with no bound on any yet.
+    fn gather(&mut self, pos: &[Vec3], h: &[f64], step: &[f64], f: f64, s_min: f64, s_max: f64) {
+        let [x, y, z] = &mut self.x;
+        for v in [x, y, z, &mut self.h2, &mut self.step] {
+            v.clear();
+        }
+        self.cand.retain(|&b| {
+            let sb = step[b as usize];
+            sb > f * s_min || f * sb < s_max
+        });
+        for &b in &self.cand {
+            let b = b as usize;
+            for d in 0..3 {
+                self.x[d].push(pos[b][d]);
+            }
+            self.h2.push(h[b] * h[b]);
+            self.step.push(step[b]);
+        }
+        self.bound.clear();
+        self.bound.resize(self.cand.len(), f64::INFINITY);
+    }
+
+    /// The pairs (r_ab < max(H_a, H_b)) of the member at `xa` with H² `ha2`
+    /// and step `sa` among the candidates, over all of them without a
+    /// branch: each candidate b whose step exceeds F s_a gets the bound
+    /// F s_a, and the member's own bound, the smallest F s_b below s_a, is
+    /// returned (infinite when none). The member itself is a candidate at
+    /// r = 0 and bounds nothing (F ≥ 2). Minima are exact in any order, so
+    /// the bounds are those of a pair-by-pair loop.
+    #[inline(always)]
+    fn pair_bounds<B: Boundary>(&mut self, bnd: &B, xa: Vec3, ha2: f64, sa: f64, f: f64) -> f64 {
+        let n = self.cand.len();
+        let (xs, ys, zs) = (&self.x[0][..n], &self.x[1][..n], &self.x[2][..n]);
+        let (h2, st, bound) = (&self.h2[..n], &self.step[..n], &mut self.bound[..n]);
+        let fa = f * sa;
+        let mut own = [f64::INFINITY; MIN_LANES];
+        for j in 0..n {
+            let dx = bnd.separation(xa[0] - xs[j], 0);
+            let dy = bnd.separation(xa[1] - ys[j], 1);
+            let dz = bnd.separation(xa[2] - zs[j], 2);
+            let pair = dx * dx + dy * dy + dz * dz < ha2.max(h2[j]);
+            let fb = f * st[j];
+            bound[j] = if pair && st[j] > fa {
+                bound[j].min(fa)
+            } else {
+                bound[j]
+            };
+            let l = j % MIN_LANES;
+            own[l] = if pair && fb < sa {
+                own[l].min(fb)
+            } else {
+                own[l]
+            };
+        }
+        own.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+}
+
 /// The largest step each particle of the store may take, from the pairs
 /// of the `active` members of `groups` (store indices) with every particle
 /// of the store: for a pair (a, b), with a active,
@@ -246,9 +394,12 @@ pub fn neighbour_limits<B: Boundary>(
     let lower = |i: usize, dt: f64| {
         limit[i].fetch_min(dt.to_bits(), Ordering::Relaxed);
     };
-    groups.par_iter().for_each_init(Vec::new, |cand, g| {
-        let members: Vec<usize> = g.range().filter(|&a| active[a]).collect();
+    groups.par_iter().for_each_init(Scratch::default, |sc, g| {
+        let mut members = std::mem::take(&mut sc.members);
+        members.clear();
+        members.extend(g.range().filter(|&a| active[a]));
         if members.is_empty() {
+            sc.members = members;
             return;
         }
         let (mut s_min, mut s_max, mut h_max) = (f64::INFINITY, 0.0f64, 0.0f64);
@@ -257,36 +408,29 @@ pub fn neighbour_limits<B: Boundary>(
             s_max = s_max.max(step[a]);
             h_max = h_max.max(h[a]);
         }
-        cand.clear();
+        sc.cand.clear();
         // The candidate test below, for a whole node: skipped when every
         // step in it is within the factor of every member's.
         let quiet = |k: usize| ranges.hi[k] <= factor * s_min && factor * ranges.lo[k] >= s_max;
-        tree.candidates_pruned(bnd, g, h_max, pos, h, quiet, cand);
-        for &b in cand.iter() {
-            let b = b as usize;
-            let sb = step[b];
-            // Only a candidate out of the factor with some member matters.
-            if sb <= factor * s_min && factor * sb >= s_max {
-                continue;
-            }
-            for &a in &members {
-                if a == b {
-                    continue;
+        tree.candidates_pruned(bnd, g, h_max, pos, h, quiet, &mut sc.cand);
+        sc.gather(pos, h, step, factor, s_min, s_max);
+        crate::simd::best(
+            #[inline(always)]
+            || {
+                for &a in &members {
+                    let own = sc.pair_bounds(bnd, pos[a], h[a] * h[a], step[a], factor);
+                    if own < f64::INFINITY {
+                        lower(a, own);
+                    }
                 }
-                let r2: f64 = (0..3)
-                    .map(|d| bnd.separation(pos[a][d] - pos[b][d], d).powi(2))
-                    .sum();
-                if r2 >= (h[a] * h[a]).max(h[b] * h[b]) {
-                    continue;
-                }
-                if sb > factor * step[a] {
-                    lower(b, factor * step[a]);
-                }
-                if factor * sb < step[a] {
-                    lower(a, factor * sb);
-                }
+            },
+        );
+        for (&b, &l) in sc.cand.iter().zip(&sc.bound) {
+            if l < f64::INFINITY {
+                lower(b as usize, l);
             }
         }
+        sc.members = members;
     });
     limit
         .into_iter()
@@ -438,20 +582,75 @@ mod tests {
             .all(|(i, &l)| i == calm || l == f64::INFINITY));
     }
 
-    /// Against the definition, pair by pair, on a random set whose steps
-    /// span eight bins in patches (so that whole tree nodes are quiet and
-    /// pruned, and others are not): every bound of one pass, then the
-    /// settled bounds and steps, exactly.
-    #[test]
-    fn a_random_set_matches_the_passes_pair_by_pair() {
-        let mut rng = crate::problems::Rng::new(5);
-        let n = 2000;
+    /// `n` random points in the unit cube from the generator seeded with
+    /// `seed`, their sorted keys and the order that sorts them.
+    fn random_cube(seed: u64, n: usize) -> (Vec<Vec3>, Vec<u64>, Vec<usize>) {
+        let mut rng = crate::problems::Rng::new(seed);
         let raw: Vec<Vec3> = (0..n)
             .map(|_| [rng.uniform(), rng.uniform(), rng.uniform()])
             .collect();
         let sim_box = SimBox::bounding(&raw);
         let ids: Vec<u64> = (0..n as u64).collect();
         let (keys, order) = crate::space::sort_order(&raw, &ids, &sim_box);
+        (raw, keys, order)
+    }
+
+    /// The spread's batches cover the sources in order, each a run whose
+    /// box edges stay within its smallest H and at most `SPREAD_BATCH`
+    /// long; sources in key order share descents, scattered ones do not.
+    #[test]
+    fn source_batches_are_compact_runs_in_order() {
+        let n = 3000;
+        let (raw, _, order) = random_cube(9, n);
+        let words = |pts: &mut dyn Iterator<Item = Vec3>| -> Vec<f64> {
+            pts.flat_map(|x| {
+                [
+                    x[0],
+                    x[1],
+                    x[2],
+                    0.05 + 0.05 * ((x[0] * 7.0).sin().abs()),
+                    1.0,
+                ]
+            })
+            .collect()
+        };
+        let sorted = words(&mut order.iter().map(|&i| raw[i]));
+        let batches = source_batches(&sorted);
+        let mut next = 0;
+        for b in &batches {
+            assert_eq!(b.start, next);
+            assert!(b.len() <= SPREAD_BATCH && !b.is_empty());
+            let s = |k: usize| &sorted[5 * k..5 * k + 5];
+            let h_min = b.clone().map(|k| s(k)[3]).fold(f64::INFINITY, f64::min);
+            for d in 0..3 {
+                let lo = b.clone().map(|k| s(k)[d]).fold(f64::INFINITY, f64::min);
+                let hi = b.clone().map(|k| s(k)[d]).fold(f64::NEG_INFINITY, f64::max);
+                assert!(hi - lo <= h_min);
+            }
+            next = b.end;
+        }
+        assert_eq!(next, n);
+        // Measured: 3000 sources in key order take 1395 descents (H about
+        // the spacing here: the collapse's H of about three spacings
+        // batches more); in the order drawn, 2988.
+        assert!(batches.len() < n * 6 / 10, "{} batches", batches.len());
+        let scattered = source_batches(&words(&mut raw.iter().copied()));
+        assert!(scattered.len() > n * 9 / 10, "{} batches", scattered.len());
+    }
+
+    /// Against the definition, pair by pair, on a random set whose steps
+    /// span eight bins in patches (so that whole tree nodes are quiet and
+    /// pruned, and others are not): every bound of one pass, then the
+    /// settled bounds and steps, exactly.
+    #[test]
+    fn a_random_set_matches_the_passes_pair_by_pair() {
+        let n = 2000;
+        let (raw, keys, order) = random_cube(5, n);
+        // The same generator, past the positions, for H, steps and flags.
+        let mut rng = crate::problems::Rng::new(5);
+        for _ in 0..3 * n {
+            rng.uniform();
+        }
         let pos: Vec<Vec3> = order.iter().map(|&i| raw[i]).collect();
         let groups = build_groups(&keys, &pos, 16);
         let h: Vec<f64> = (0..n).map(|_| 0.06 + 0.06 * rng.uniform()).collect();

@@ -16,6 +16,10 @@ pub struct BoxNode {
     pub lo: Vec3,
     /// Upper corner.
     pub hi: Vec3,
+    /// Centre of the box, ½ (lo + hi), and its half-widths, ½ (hi − lo):
+    /// kept, as every visit of a descent reads them.
+    centre: Vec3,
+    half: Vec3,
     /// The first group of the run (the leaf's group).
     pub first: u32,
     /// Children, or `u32::MAX` for a leaf.
@@ -34,9 +38,7 @@ impl BoxNode {
     /// Centre and half-widths of the box.
     #[inline(always)]
     pub fn centre_half(&self) -> (Vec3, Vec3) {
-        let c = [0, 1, 2].map(|d| 0.5 * (self.lo[d] + self.hi[d]));
-        let w = [0, 1, 2].map(|d| 0.5 * (self.hi[d] - self.lo[d]));
-        (c, w)
+        (self.centre, self.half)
     }
 }
 
@@ -68,6 +70,8 @@ fn node(groups: &[Group], nodes: &mut Vec<BoxNode>, first: usize, end: usize) ->
     nodes.push(BoxNode {
         lo: [0.0; 3],
         hi: [0.0; 3],
+        centre: [0.0; 3],
+        half: [0.0; 3],
         first: first as u32,
         left: u32::MAX,
         right: u32::MAX,
@@ -95,7 +99,9 @@ fn node(groups: &[Group], nodes: &mut Vec<BoxNode>, first: usize, end: usize) ->
         nodes[me].left = l;
         nodes[me].right = r;
     }
-    nodes[me].lo = lo;
-    nodes[me].hi = hi;
+    let n = &mut nodes[me];
+    (n.lo, n.hi) = (lo, hi);
+    n.centre = [0, 1, 2].map(|d| 0.5 * (lo[d] + hi[d]));
+    n.half = [0, 1, 2].map(|d| 0.5 * (hi[d] - lo[d]));
     me as u32
 }

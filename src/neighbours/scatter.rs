@@ -48,6 +48,10 @@ pub struct NodeRanges {
 /// any H's share of them.
 const REACH_MARGIN: f64 = 1e-6;
 
+/// Depth of a descent's stack: the tree halves its runs of groups, so its
+/// depth is at most 33 for u32 group indices.
+const STACK: usize = 64;
+
 /// The tree over all groups of a store, with per-node largest H.
 #[derive(Debug, Clone, Default)]
 pub struct ScatterTree {
@@ -130,39 +134,37 @@ impl ScatterTree {
         skip: impl Fn(usize) -> bool,
         out: &mut Vec<u32>,
     ) {
-        if !self.nodes.is_empty() {
-            self.visit(bnd, 0, g, g_hmax, pos, h, &skip, out);
-        }
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn visit<B: Boundary, S: Fn(usize) -> bool>(
-        &self,
-        bnd: &B,
-        at: u32,
-        g: &Group,
-        g_hmax: f64,
-        pos: &[Vec3],
-        h: &[f64],
-        skip: &S,
-        out: &mut Vec<u32>,
-    ) {
-        let n = &self.nodes[at as usize];
-        let (c, w) = n.centre_half();
-        let reach = g_hmax.max(n.hmax) * (1.0 + 1e-12);
-        if box_gap2(bnd, g.centre, g.half, c, w) >= reach * reach || skip(at as usize) {
+        if self.nodes.is_empty() {
             return;
         }
-        if n.is_leaf() {
+        let reach_g = g_hmax * (1.0 + 1e-12);
+        // Depth first, left before right (an explicit stack, so that
+        // `skip` inlines): the candidates in index order.
+        let mut stack = [0u32; STACK];
+        let mut depth = 1;
+        while depth > 0 {
+            depth -= 1;
+            let at = stack[depth];
+            let n = &self.nodes[at as usize];
+            let (c, w) = n.centre_half();
+            let reach = g_hmax.max(n.hmax) * (1.0 + 1e-12);
+            if box_gap2(bnd, g.centre, g.half, c, w) >= reach * reach || skip(at as usize) {
+                continue;
+            }
+            if !n.is_leaf() {
+                stack[depth] = n.right;
+                stack[depth + 1] = n.left;
+                depth += 2;
+                continue;
+            }
             let leaf = self.groups[n.first as usize].range();
             // A leaf whose farthest point lies within g's own reach is
             // taken whole: its members pass the test below (up to its
             // rounding; a candidate more changes nothing, as every caller
             // tests its pairs).
-            let reach_g = g_hmax * (1.0 + 1e-12);
             if box_far2(bnd, g.centre, g.half, c, w) < reach_g * reach_g {
                 out.extend(leaf.start as u32..leaf.end as u32);
-                return;
+                continue;
             }
             // Every member is written and the length moves past the kept
             // ones only: no branch on the test, which a collapse's mixed H
@@ -176,10 +178,7 @@ impl ScatterTree {
                 k += (box_gap2(bnd, g.centre, g.half, pos[b], [0.0; 3]) < r * r) as usize;
             }
             out.truncate(k);
-            return;
         }
-        self.visit(bnd, n.left, g, g_hmax, pos, h, skip, out);
-        self.visit(bnd, n.right, g, g_hmax, pos, h, skip, out);
     }
 
     /// The smallest and largest of `value` (indexed like the store) over

@@ -51,7 +51,11 @@ fn cell(p: Vec3, sim_box: &SimBox) -> [u32; 3] {
 }
 
 /// Skilling's AxesToTranspose for 3 dimensions and `KEY_BITS` bits: the
-/// coordinates become the transposed Hilbert index, in place.
+/// coordinates become the transposed Hilbert index, in place. Written
+/// without branches: each of the paper's "if the bit is set, invert the
+/// low bits of x₀, else exchange them with xᵢ's" becomes a mask, since a
+/// branch on a coordinate bit is a coin toss for the predictor (the
+/// paper's form is the oracle of `branch_free_transpose_is_skillings`).
 #[inline]
 fn axes_to_transpose(x: &mut [u32; 3]) {
     let m = 1u32 << (KEY_BITS - 1);
@@ -60,13 +64,12 @@ fn axes_to_transpose(x: &mut [u32; 3]) {
     while q > 1 {
         let p = q - 1;
         for i in 0..3 {
-            if x[i] & q != 0 {
-                x[0] ^= p;
-            } else {
-                let t = (x[0] ^ x[i]) & p;
-                x[0] ^= t;
-                x[i] ^= t;
-            }
+            // All ones when bit q of xᵢ is set.
+            let set = 0u32.wrapping_sub((x[i] & q != 0) as u32);
+            // The exchange's bits where it is clear (none for i = 0).
+            let t = (x[0] ^ x[i]) & p & !set;
+            x[0] ^= (p & set) | t;
+            x[i] ^= t;
         }
         q >>= 1;
     }
@@ -76,9 +79,7 @@ fn axes_to_transpose(x: &mut [u32; 3]) {
     let mut t = 0;
     let mut q = m;
     while q > 1 {
-        if x[2] & q != 0 {
-            t ^= q - 1;
-        }
+        t ^= (q - 1) & 0u32.wrapping_sub((x[2] & q != 0) as u32);
         q >>= 1;
     }
     for v in x.iter_mut() {
@@ -153,6 +154,59 @@ mod tests {
                 let d: u32 = (0..3).map(|k| w[0].1[k].abs_diff(w[1].1[k])).sum();
                 assert_eq!(d, 1, "level {level}: {:?} → {:?}", w[0], w[1]);
             }
+        }
+    }
+
+    /// Skilling's AxesToTranspose as the paper writes it (2004, §3), with
+    /// its branches.
+    fn skilling_transpose(x: &mut [u32; 3]) {
+        let m = 1u32 << (KEY_BITS - 1);
+        let mut q = m;
+        while q > 1 {
+            let p = q - 1;
+            for i in 0..3 {
+                if x[i] & q != 0 {
+                    x[0] ^= p;
+                } else {
+                    let t = (x[0] ^ x[i]) & p;
+                    x[0] ^= t;
+                    x[i] ^= t;
+                }
+            }
+            q >>= 1;
+        }
+        x[1] ^= x[0];
+        x[2] ^= x[1];
+        let mut t = 0;
+        let mut q = m;
+        while q > 1 {
+            if x[2] & q != 0 {
+                t ^= q - 1;
+            }
+            q >>= 1;
+        }
+        for v in x.iter_mut() {
+            *v ^= t;
+        }
+    }
+
+    #[test]
+    fn branch_free_transpose_is_skillings() {
+        let mut rng = crate::problems::Rng::new(5);
+        let top = (1u32 << KEY_BITS) - 1;
+        let mut cells: Vec<[u32; 3]> = vec![[0; 3], [top; 3], [top, 0, top], [0, top, 0]];
+        for _ in 0..200_000 {
+            let mut c = [0u32; 3];
+            for v in &mut c {
+                *v = ((rng.uniform() * (top as f64 + 1.0)) as u32).min(top);
+            }
+            cells.push(c);
+        }
+        for c in cells {
+            let (mut a, mut b) = (c, c);
+            axes_to_transpose(&mut a);
+            skilling_transpose(&mut b);
+            assert_eq!(a, b, "cell {c:?}");
         }
     }
 
