@@ -192,15 +192,20 @@ mod tests {
 
     #[test]
     fn branch_free_transpose_is_skillings() {
-        let mut rng = crate::problems::Rng::new(5);
+        // SplitMix64 (Steele, Lea & Flood 2014) for the cells: the
+        // problems' generator lives above this module.
+        let mut state = 5u64;
+        let mut next = || {
+            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            z ^ (z >> 31)
+        };
         let top = (1u32 << KEY_BITS) - 1;
         let mut cells: Vec<[u32; 3]> = vec![[0; 3], [top; 3], [top, 0, top], [0, top, 0]];
         for _ in 0..200_000 {
-            let mut c = [0u32; 3];
-            for v in &mut c {
-                *v = ((rng.uniform() * (top as f64 + 1.0)) as u32).min(top);
-            }
-            cells.push(c);
+            cells.push([0; 3].map(|_: u32| (next() >> 43) as u32 & top));
         }
         for c in cells {
             let (mut a, mut b) = (c, c);
