@@ -161,60 +161,50 @@ fn spread_limits<B: Boundary>(
     let limit: Vec<AtomicU64> = (0..pos.len())
         .map(|_| AtomicU64::new(f64::INFINITY.to_bits()))
         .collect();
-    let batches = source_batches(&all);
-    let theirs: Vec<f64> = batches
+    let lower = |i: usize, dt: f64| {
+        limit[i].fetch_min(dt.to_bits(), Ordering::Relaxed);
+    };
+    let theirs: Vec<f64> = source_batches(&all)
         .par_iter()
-        .map_init(Vec::new, |cand, batch| {
+        .map_init(Scratch::default, |sc, batch| {
             let src = |k: usize| &all[5 * k..5 * k + 5];
             // One descent for the batch: its sources' box, their largest H,
             // and a node passed over only when it is quiet for every one.
-            let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
             let (mut h_max, mut s_min, mut s_max) = (0.0f64, f64::INFINITY, 0.0f64);
-            for k in batch.clone() {
-                let s = src(k);
-                for d in 0..3 {
-                    lo[d] = lo[d].min(s[d]);
-                    hi[d] = hi[d].max(s[d]);
-                }
-                h_max = h_max.max(s[3]);
-                s_min = s_min.min(s[4]);
-                s_max = s_max.max(s[4]);
+            for k in batch.sources.clone() {
+                h_max = h_max.max(src(k)[3]);
+                s_min = s_min.min(src(k)[4]);
+                s_max = s_max.max(src(k)[4]);
             }
-            let g = batch_group(lo, hi);
-            cand.clear();
+            sc.cand.clear();
             // A node whose steps all lie within the factor of every
             // source's, either way, holds no pair that bounds.
             let quiet = |k: usize| ranges.hi[k] <= factor * s_min && factor * ranges.lo[k] >= s_max;
-            tree.candidates_pruned(bnd, &g, h_max, pos, h, quiet, cand);
-            batch
-                .clone()
-                .map(|k| {
-                    let s = src(k);
-                    let (xs, hs, ss) = ([s[0], s[1], s[2]], s[3], s[4]);
-                    let mut own_limit = f64::INFINITY;
-                    for &b in cand.iter() {
-                        let b = b as usize;
-                        if !own.contains(&b) {
-                            continue;
-                        }
-                        let r2: f64 = (0..3)
-                            .map(|d| bnd.separation(xs[d] - pos[b][d], d).powi(2))
-                            .sum();
-                        // r = 0 is the source itself: coincident particles
-                        // are refused at the decomposition.
-                        if r2 == 0.0 || r2 >= (hs * hs).max(h[b] * h[b]) {
-                            continue;
-                        }
-                        if step[b] > factor * ss {
-                            limit[b].fetch_min((factor * ss).to_bits(), Ordering::Relaxed);
-                        }
-                        if factor * step[b] < ss {
-                            own_limit = own_limit.min(factor * step[b]);
-                        }
-                    }
-                    own_limit
-                })
-                .collect::<Vec<f64>>()
+            tree.candidates_pruned(bnd, &batch.group(), h_max, pos, h, quiet, &mut sc.cand);
+            sc.cand.retain(|&b| own.contains(&(b as usize)));
+            sc.gather(pos, h, step, factor, s_min, s_max);
+            // The source itself is among the candidates when this rank
+            // owns it (r = 0: it bounds nothing; coincident particles are
+            // refused at the decomposition).
+            let own_limits: Vec<f64> = crate::simd::best(
+                #[inline(always)]
+                || {
+                    batch
+                        .sources
+                        .clone()
+                        .map(|k| {
+                            let s = src(k);
+                            sc.pair_bounds(bnd, [s[0], s[1], s[2]], s[3] * s[3], s[4], factor)
+                        })
+                        .collect()
+                },
+            );
+            for (&b, &l) in sc.cand.iter().zip(&sc.bound) {
+                if l < f64::INFINITY {
+                    lower(b as usize, l);
+                }
+            }
+            own_limits
         })
         .flatten()
         .collect();
@@ -236,8 +226,34 @@ fn spread_limits<B: Boundary>(
     }
     limit
 }
+
 /// Sources that share a descent in [`spread_limits`]: at most this many.
 const SPREAD_BATCH: usize = 16;
+
+/// A run of sources that share one descent, with their bounding box.
+struct Batch {
+    sources: Range<usize>,
+    lo: Vec3,
+    hi: Vec3,
+}
+
+impl Batch {
+    /// The query group of the batch's box, its half-widths padded by 1e-12
+    /// of the coordinates, so that no rounding of its centre leaves a
+    /// source outside.
+    fn group(&self) -> Group {
+        let (lo, hi) = (self.lo, self.hi);
+        let centre = [0, 1, 2].map(|d| 0.5 * (lo[d] + hi[d]));
+        let half = [0, 1, 2].map(|d| 0.5 * (hi[d] - lo[d]) + 1e-12 * (lo[d].abs() + hi[d].abs()));
+        Group {
+            start: 0,
+            end: 0,
+            centre,
+            extent: crate::math::norm(half),
+            half,
+        }
+    }
+}
 
 /// The runs of consecutive sources (`all`: five words each, x, H, step)
 /// that share one descent of the scatter tree: a run grows while every
@@ -246,7 +262,7 @@ const SPREAD_BATCH: usize = 16;
 /// owner's sources come in index order, which is key order: neighbours
 /// in space mostly follow each other). Any grouping gives the same bounds:
 /// each source is still tested against every particle it could pair with.
-fn source_batches(all: &[f64]) -> Vec<Range<usize>> {
+fn source_batches(all: &[f64]) -> Vec<Batch> {
     let n = all.len() / 5;
     let mut out = Vec::new();
     let mut k = 0;
@@ -269,33 +285,21 @@ fn source_batches(all: &[f64]) -> Vec<Range<usize>> {
             h_min = h;
             end += 1;
         }
-        out.push(k..end);
+        out.push(Batch {
+            sources: k..end,
+            lo,
+            hi,
+        });
         k = end;
     }
     out
 }
 
-/// A query group for the box [`lo`, `hi`] of a batch of sources, its
-/// half-widths padded by 1e-12 of the coordinates, so that no rounding of
-/// its centre leaves a source outside.
-fn batch_group(lo: Vec3, hi: Vec3) -> Group {
-    let centre = [0, 1, 2].map(|d| 0.5 * (lo[d] + hi[d]));
-    let half = [0, 1, 2].map(|d| 0.5 * (hi[d] - lo[d]) + 1e-12 * (lo[d].abs() + hi[d].abs()));
-    Group {
-        start: 0,
-        end: 0,
-        centre,
-        extent: crate::math::norm(half),
-        half,
-    }
-}
-
-/// Per-thread buffers of [`neighbour_limits`]: a group's active members,
-/// the candidates that matter with their positions, H² and steps side by
-/// side, and the smallest bound its members set on each.
+/// Per-thread buffers of both passes: the candidates that matter with
+/// their positions, H² and steps side by side, and the smallest bound the
+/// querying members (or sources) set on each.
 #[derive(Default)]
 struct Scratch {
-    members: Vec<usize>,
     cand: Vec<u32>,
     x: [Vec<f64>; 3],
     h2: Vec<f64>,
@@ -394,44 +398,43 @@ pub fn neighbour_limits<B: Boundary>(
     let lower = |i: usize, dt: f64| {
         limit[i].fetch_min(dt.to_bits(), Ordering::Relaxed);
     };
-    groups.par_iter().for_each_init(Scratch::default, |sc, g| {
-        let mut members = std::mem::take(&mut sc.members);
-        members.clear();
-        members.extend(g.range().filter(|&a| active[a]));
-        if members.is_empty() {
-            sc.members = members;
-            return;
-        }
-        let (mut s_min, mut s_max, mut h_max) = (f64::INFINITY, 0.0f64, 0.0f64);
-        for &a in &members {
-            s_min = s_min.min(step[a]);
-            s_max = s_max.max(step[a]);
-            h_max = h_max.max(h[a]);
-        }
-        sc.cand.clear();
-        // The candidate test below, for a whole node: skipped when every
-        // step in it is within the factor of every member's.
-        let quiet = |k: usize| ranges.hi[k] <= factor * s_min && factor * ranges.lo[k] >= s_max;
-        tree.candidates_pruned(bnd, g, h_max, pos, h, quiet, &mut sc.cand);
-        sc.gather(pos, h, step, factor, s_min, s_max);
-        crate::simd::best(
-            #[inline(always)]
-            || {
-                for &a in &members {
-                    let own = sc.pair_bounds(bnd, pos[a], h[a] * h[a], step[a], factor);
-                    if own < f64::INFINITY {
-                        lower(a, own);
-                    }
-                }
-            },
-        );
-        for (&b, &l) in sc.cand.iter().zip(&sc.bound) {
-            if l < f64::INFINITY {
-                lower(b as usize, l);
+    groups
+        .par_iter()
+        .for_each_init(<(Vec<usize>, Scratch)>::default, |(members, sc), g| {
+            members.clear();
+            members.extend(g.range().filter(|&a| active[a]));
+            if members.is_empty() {
+                return;
             }
-        }
-        sc.members = members;
-    });
+            let (mut s_min, mut s_max, mut h_max) = (f64::INFINITY, 0.0f64, 0.0f64);
+            for &a in members.iter() {
+                s_min = s_min.min(step[a]);
+                s_max = s_max.max(step[a]);
+                h_max = h_max.max(h[a]);
+            }
+            sc.cand.clear();
+            // The candidate test below, for a whole node: skipped when every
+            // step in it is within the factor of every member's.
+            let quiet = |k: usize| ranges.hi[k] <= factor * s_min && factor * ranges.lo[k] >= s_max;
+            tree.candidates_pruned(bnd, g, h_max, pos, h, quiet, &mut sc.cand);
+            sc.gather(pos, h, step, factor, s_min, s_max);
+            crate::simd::best(
+                #[inline(always)]
+                || {
+                    for &a in members.iter() {
+                        let own = sc.pair_bounds(bnd, pos[a], h[a] * h[a], step[a], factor);
+                        if own < f64::INFINITY {
+                            lower(a, own);
+                        }
+                    }
+                },
+            );
+            for (&b, &l) in sc.cand.iter().zip(&sc.bound) {
+                if l < f64::INFINITY {
+                    lower(b as usize, l);
+                }
+            }
+        });
     limit
         .into_iter()
         .map(|l| f64::from_bits(l.into_inner()))

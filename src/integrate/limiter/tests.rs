@@ -177,7 +177,8 @@ fn source_batches_are_compact_runs_in_order() {
     let sorted = words(&mut order.iter().map(|&i| raw[i]));
     let batches = source_batches(&sorted);
     let mut next = 0;
-    for b in &batches {
+    for batch in &batches {
+        let b = &batch.sources;
         assert_eq!(b.start, next);
         assert!(b.len() <= SPREAD_BATCH && !b.is_empty());
         let s = |k: usize| &sorted[5 * k..5 * k + 5];
@@ -185,6 +186,8 @@ fn source_batches_are_compact_runs_in_order() {
         for d in 0..3 {
             let lo = b.clone().map(|k| s(k)[d]).fold(f64::INFINITY, f64::min);
             let hi = b.clone().map(|k| s(k)[d]).fold(f64::NEG_INFINITY, f64::max);
+            // The box the batch carries is its sources' own.
+            assert_eq!((batch.lo[d], batch.hi[d]), (lo, hi));
             assert!(hi - lo <= h_min);
         }
         next = b.end;
