@@ -50,7 +50,6 @@ struct Lists {
     n_nodes: usize,
     particles: Vec<ParticleBlock>,
     n_particles: usize,
-    stack: Vec<u32>,
 }
 
 /// The block and lane of list position `k`, a new block when `k` opens one.
@@ -160,26 +159,26 @@ impl Lists {
     /// Walks `tree` for every target in `group` at once: a node the box
     /// test ([`TargetBox::may_open`], the per-target tests made
     /// conservative over the box) accepts goes to the node list, an opened
-    /// leaf's particles to the particle list.
+    /// leaf's particles to the particle list. The walk runs forward through
+    /// the tree's threaded layout ([`super::threaded`]): an opened node's
+    /// first child is the next entry, and an accepted, empty or leaf node's
+    /// subtree ends at its `skip`.
     fn collect(&mut self, tree: &Octree, group: &TargetBox, opening: Opening, g_const: f64) {
-        let nodes = tree.nodes();
-        if nodes.is_empty() {
-            return;
-        }
+        let threaded = tree.threaded();
+        let (walk, quads) = (&threaded.nodes[..], &threaded.quad[..]);
         let (pos, mass, eps, index) = (
             tree.positions(),
             tree.masses(),
             tree.softenings(),
             tree.original_indices(),
         );
-        self.stack.clear();
-        self.stack.push(0);
-        while let Some(id) = self.stack.pop() {
-            let node = &nodes[id as usize];
+        let mut at = 0;
+        while let Some(node) = walk.get(at) {
             if node.mass == 0.0 {
+                at = node.skip as usize;
                 continue;
             }
-            let pseudo = node.start == node.end && node.is_leaf();
+            let pseudo = node.start == node.end && node.leaf;
             if pseudo || !group.may_open(node, opening, g_const) {
                 let (b, l) = slot(&mut self.nodes, self.n_nodes);
                 self.n_nodes += 1;
@@ -187,10 +186,11 @@ impl Lists {
                     b.com[d].0[l] = node.com[d];
                 }
                 b.mass.0[l] = node.mass;
-                for (q, v) in b.quad.iter_mut().zip(node.quad) {
+                for (q, v) in b.quad.iter_mut().zip(quads[at]) {
                     q.0[l] = v;
                 }
-            } else if node.is_leaf() {
+                at = node.skip as usize;
+            } else if node.leaf {
                 for j in node.start as usize..node.end as usize {
                     let (b, l) = slot(&mut self.particles, self.n_particles);
                     self.n_particles += 1;
@@ -201,8 +201,9 @@ impl Lists {
                     b.eps.0[l] = eps[j];
                     b.index[l] = index[j];
                 }
+                at = node.skip as usize;
             } else {
-                self.stack.extend(node.children().map(|c| c as u32));
+                at += 1;
             }
         }
     }

@@ -12,8 +12,11 @@
 //!   the reference the tree is tested against;
 //! * [`multipole`]: monopole and traceless quadrupole moments and their far
 //!   field (Hernquist 1987);
+//! * `node`: one node of the tree, and what the opening tests read of it;
 //! * [`octree`]: the tree, built by recursive subdivision, each node with its
 //!   cube, moments and largest softening;
+//! * `threaded`: the octree's nodes in the group walk's order, each with
+//!   the position after its subtree, so that the walk needs no stack;
 //! * [`walk`]: the walk with the geometric or relative (Springel 2005)
 //!   opening criterion, parallel over targets;
 //! * [`group_walk`]: the walk the run uses, once per group of targets;
@@ -42,9 +45,11 @@ pub mod lanes;
 pub mod multipole;
 mod near;
 mod newtonian;
+mod node;
 pub mod octree;
 pub mod params;
 pub mod target_box;
+mod threaded;
 pub mod walk;
 
 #[cfg(test)]

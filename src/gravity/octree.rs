@@ -12,7 +12,10 @@
 //! The moments of every node are summed from its particles directly (no
 //! parallel-axis shifts): O(N × depth), exact to rounding.
 
-use super::multipole::{moments, Quadrupole};
+use super::multipole::moments;
+pub use super::node::Node;
+pub(super) use super::node::NO_CHILD;
+use super::threaded::Threaded;
 use crate::math::Vec3;
 
 /// Default leaf size: at most this many particles in a leaf.
@@ -25,47 +28,6 @@ const MAX_DEPTH: usize = 48;
 /// The original index of an imported particle: matches no target.
 pub const FOREIGN: usize = usize::MAX - 1;
 
-/// Marks an absent child.
-pub(super) const NO_CHILD: u32 = u32::MAX;
-
-/// One node of the octree.
-#[derive(Debug, Clone)]
-pub struct Node {
-    /// Centre of the node's geometric cube.
-    pub centre: Vec3,
-    /// Half the side length of the cube.
-    pub half: f64,
-    /// Total mass.
-    pub mass: f64,
-    /// Centre of mass (the cube centre for a massless node).
-    pub com: Vec3,
-    /// Traceless quadrupole about the centre of mass.
-    pub quad: Quadrupole,
-    /// Largest softening length ε of the particles inside.
-    pub eps_max: f64,
-    /// First particle (tree order).
-    pub start: u32,
-    /// One past the last particle (tree order).
-    pub end: u32,
-    /// Children (indices into the node array); `NO_CHILD` where absent.
-    pub(super) children: [u32; 8],
-}
-
-impl Node {
-    /// True for a leaf (no children).
-    pub fn is_leaf(&self) -> bool {
-        self.children.iter().all(|&c| c == NO_CHILD)
-    }
-
-    /// The children's node indices.
-    pub fn children(&self) -> impl Iterator<Item = usize> + '_ {
-        self.children
-            .iter()
-            .filter(|&&c| c != NO_CHILD)
-            .map(|&c| c as usize)
-    }
-}
-
 /// An octree with its particles in tree order.
 #[derive(Debug, Clone, Default)]
 pub struct Octree {
@@ -74,6 +36,8 @@ pub struct Octree {
     mass: Vec<f64>,
     eps: Vec<f64>,
     index: Vec<usize>,
+    /// The nodes in the group walk's order ([`super::threaded`]).
+    threaded: Threaded,
 }
 
 impl Octree {
@@ -139,6 +103,7 @@ impl Octree {
             node.quad = quad;
             node.eps_max = tree.eps[s..e].iter().copied().fold(0.0, f64::max);
         }
+        tree.threaded = Threaded::of(&tree.nodes);
         tree
     }
 
@@ -155,6 +120,7 @@ impl Octree {
     ) -> Octree {
         let index = vec![FOREIGN; pos.len()];
         Octree {
+            threaded: Threaded::of(&nodes),
             nodes,
             pos,
             mass,
@@ -176,6 +142,11 @@ impl Octree {
     /// The nodes; the root is node 0 (absent for an empty tree).
     pub fn nodes(&self) -> &[Node] {
         &self.nodes
+    }
+
+    /// The nodes in the group walk's order.
+    pub(super) fn threaded(&self) -> &Threaded {
+        &self.threaded
     }
 
     /// Number of particles.
@@ -329,5 +300,69 @@ mod tests {
         let pos = vec![[0.5; 3]; 50];
         let tree = Octree::build(&pos, &[1.0; 50], &[0.1; 50]);
         assert_eq!(tree.nodes()[0].mass, 50.0);
+    }
+
+    /// Walking the layout forward, taking `skip` where a test refuses to
+    /// open a node, meets the nodes a stack walk by child indices meets,
+    /// in the same order, for any choice of which nodes to open.
+    #[test]
+    fn the_threaded_walk_meets_the_stack_walks_nodes_in_order() {
+        let mut rng = Rng::new(17);
+        let n = 3000;
+        let pos: Vec<Vec3> = (0..n)
+            .map(|_| [rng.uniform(), rng.uniform().powi(4), rng.uniform()])
+            .collect();
+        let tree = Octree::build(&pos, &vec![1.0; n], &vec![0.01; n]);
+        let nodes = tree.nodes();
+        let t = tree.threaded();
+        assert_eq!(t.nodes.len(), nodes.len());
+        // Open a node holding every particle, and the others when a hash
+        // of their particle range says so.
+        let opens = |start: u32, end: u32, salt: u64| {
+            let h = (start as u64 * 0x9E37_79B9 + end as u64 * 0x85EB_CA6B) ^ salt;
+            end - start == n as u32 || !h.wrapping_mul(0xC2B2_AE35).is_multiple_of(5)
+        };
+        for salt in [0u64, 1, 7, 12345] {
+            let mut by_stack = Vec::new();
+            let mut stack = vec![0usize];
+            while let Some(id) = stack.pop() {
+                let node = &nodes[id];
+                by_stack.push((node.start, node.end, node.half.to_bits()));
+                if opens(node.start, node.end, salt) {
+                    stack.extend(node.children());
+                }
+            }
+            let mut by_skip = Vec::new();
+            let mut i = 0;
+            while i < t.nodes.len() {
+                let w = &t.nodes[i];
+                by_skip.push((w.start, w.end, w.half.to_bits()));
+                let open = opens(w.start, w.end, salt) && !w.leaf;
+                i = if open { i + 1 } else { w.skip as usize };
+            }
+            assert_eq!(by_skip, by_stack, "salt {salt}");
+            assert!(
+                by_stack.len() > 10 && by_stack.len() < nodes.len(),
+                "{} of {}",
+                by_stack.len(),
+                nodes.len()
+            );
+        }
+        // Every node once, with its own fields and quadrupole.
+        let mut seen = vec![false; nodes.len()];
+        for (w, q) in t.nodes.iter().zip(&t.quad) {
+            let id = nodes
+                .iter()
+                .position(|n| n.start == w.start && n.end == w.end && n.half == w.half)
+                .unwrap();
+            assert!(!seen[id]);
+            seen[id] = true;
+            let n = &nodes[id];
+            assert_eq!(
+                (n.com, n.mass, n.eps_max, n.quad),
+                (w.com, w.mass, w.eps_max, *q)
+            );
+            assert_eq!(n.is_leaf(), w.leaf);
+        }
     }
 }

@@ -6,7 +6,8 @@
 //! sends other ranks these boxes; the grouped walk ([`super::group_walk`])
 //! walks once per box.
 
-use super::octree::{Node, Octree};
+use super::node::Cube;
+use super::octree::Octree;
 use super::walk::{Opening, BOX_ENLARGEMENT, FALLBACK_THETA};
 use crate::math::Vec3;
 use std::ops::Range;
@@ -83,21 +84,22 @@ impl TargetBox {
 
     /// True when some target in the box might open `node` in its walk
     /// ([`super::walk`]'s three tests, made conservative over the box).
-    #[inline]
-    pub(super) fn may_open(&self, node: &Node, opening: Opening, g_const: f64) -> bool {
-        if self.distance2_to_cube(node.centre, BOX_ENLARGEMENT * node.half) == 0.0 {
+    #[inline(always)]
+    pub(super) fn may_open<C: Cube>(&self, node: &C, opening: Opening, g_const: f64) -> bool {
+        let (centre, half) = (node.centre(), node.half());
+        if self.distance2_to_cube(centre, BOX_ENLARGEMENT * half) == 0.0 {
             return true;
         }
-        let reach = self.eps_max.max(node.eps_max);
-        if self.distance2_to_cube(node.centre, node.half) < reach * reach {
+        let reach = self.eps_max.max(node.eps_max());
+        if self.distance2_to_cube(centre, half) < reach * reach {
             return true;
         }
-        let r2 = self.distance2_to_point(node.com);
-        let l2 = 4.0 * node.half * node.half;
+        let r2 = self.distance2_to_point(node.com());
+        let l2 = 4.0 * half * half;
         match (opening, self.a_min) {
             (Opening::Geometric { theta }, _) => l2 > theta * theta * r2,
             (Opening::Relative { tolerance }, Some(a)) => {
-                node.mass * l2 > tolerance * a / g_const * r2 * r2
+                node.mass() * l2 > tolerance * a / g_const * r2 * r2
             }
             (Opening::Relative { .. }, None) => l2 > FALLBACK_THETA * FALLBACK_THETA * r2,
         }
