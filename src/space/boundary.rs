@@ -85,6 +85,9 @@ pub trait Boundary: Copy + Send + Sync {
     /// difference too: loops over such a ball may use [`Open`], which
     /// gives the same bits without the wrap.
     fn contains_ball(&self, c: Vec3, r: f64) -> bool;
+
+    /// The box edges when periodic, `None` when open.
+    fn period(&self) -> Option<Vec3>;
 }
 
 /// Open (vacuum) boundaries: the difference itself.
@@ -100,6 +103,11 @@ impl Boundary for Open {
     #[inline(always)]
     fn contains_ball(&self, _c: Vec3, _r: f64) -> bool {
         true
+    }
+
+    #[inline(always)]
+    fn period(&self) -> Option<Vec3> {
+        None
     }
 }
 
@@ -119,5 +127,10 @@ impl Boundary for Periodic {
     #[inline(always)]
     fn contains_ball(&self, c: Vec3, r: f64) -> bool {
         (0..3).all(|d| c[d] - r >= 0.0 && c[d] + r < self.size[d])
+    }
+
+    #[inline(always)]
+    fn period(&self) -> Option<Vec3> {
+        Some(self.size)
     }
 }

@@ -7,8 +7,10 @@
 
 mod boundary;
 mod groups;
+mod images;
 mod keys;
 
 pub use boundary::{extremes, Boundary, Open, Periodic, SimBox};
 pub use groups::{build_groups, chunk_groups, refit_groups, Group};
+pub use images::{Images, Separation, Shifted};
 pub use keys::{curve_key, sort_by_keys, sort_order, KEY_BITS};

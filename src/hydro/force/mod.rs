@@ -42,6 +42,7 @@ use crate::particles::Particles;
 use crate::progress::Progress;
 use crate::space::Boundary;
 use crate::space::Group;
+use crate::space::{Images, Separation};
 use rayon::prelude::*;
 
 /// What the force loop gives per particle.
@@ -257,7 +258,7 @@ pub fn hydro_forces<K: Kernel, B: Boundary, C: Correction, const MOM: bool>(
     }
     groups.par_iter().zip(slices).for_each_init(
         Default::default,
-        |(gath, buf): &mut (Gathered, plain::PairBuf), (g, dst)| {
+        |(gath, buf, images): &mut (Gathered, plain::PairBuf, Images), (g, dst)| {
             if !g.range().any(|i| active[i]) {
                 progress.advance(g.range().len() as u64);
                 return;
@@ -275,41 +276,96 @@ pub fn hydro_forces<K: Kernel, B: Boundary, C: Correction, const MOM: bool>(
             if MOM {
                 gath.fill_volumes();
             }
+            // In a periodic box, each candidate's image once for the group
+            // where one image serves every member (`space::images`).
+            let shifted = match (C::WIDTH, bnd.period()) {
+                (0, Some(size)) => {
+                    let h2_max = gath.h2.iter().copied().fold(0.0, f64::max);
+                    let reach = g_hmax.max(h2_max.sqrt());
+                    let bound = g.half.map(|w| w + reach);
+                    let [x, y, z] = &gath.x;
+                    images.fill(size, g.centre, bound, [x, y, z])
+                }
+                _ => false,
+            };
+            let images = &*images;
+            let run = Members {
+                parts,
+                pt: &pt,
+                pf,
+                corr,
+                stride,
+                zf: &zf,
+                active,
+                visc,
+                g,
+                gath,
+            };
             // A plain loop inside the closure, so that the pair loops inline
             // into its AVX2 build (an iterator adapter's own closures would
             // stay in the baseline build).
             crate::simd::best(
                 #[inline(always)]
-                || {
-                    for (k, a) in g.range().enumerate() {
-                        dst[k] = match active[a] {
-                            true if C::WIDTH == 0 && visc.conductivity > 0.0 => {
-                                plain::particle_force::<K, B, true, MOM>(
-                                    bnd, parts, &pt, pf, a, gath, visc, buf,
-                                )
-                            }
-                            true if C::WIDTH == 0 => plain::particle_force::<K, B, false, MOM>(
-                                bnd, parts, &pt, pf, a, gath, visc, buf,
-                            ),
-                            true => corrected_force::<K, B, C>(
-                                bnd,
-                                parts,
-                                &pt,
-                                &corr[a * stride..(a + 1) * stride],
-                                a,
-                                gath,
-                                visc,
-                                &zf,
-                            ),
-                            false => ForceOut::default(),
-                        };
-                    }
+                || match shifted {
+                    true => run.forces::<K, B, _, C, MOM>(bnd, images.shifted(), buf, dst),
+                    false => run.forces::<K, B, _, C, MOM>(bnd, *bnd, buf, dst),
                 },
             );
             progress.advance(g.range().len() as u64);
         },
     );
     out
+}
+
+/// What the members' loop of a group reads (see [`hydro_forces`]).
+struct Members<'a> {
+    parts: &'a Particles,
+    pt: &'a [f64],
+    pf: &'a [f64],
+    corr: &'a [f64],
+    stride: usize,
+    zf: &'a [f64],
+    active: &'a [bool],
+    visc: &'a ViscosityParams,
+    g: &'a Group,
+    gath: &'a Gathered,
+}
+
+impl Members<'_> {
+    /// The forces on the group's members into `dst`, the plain loop's
+    /// separations by `sep` (the corrected loop's by `bnd`).
+    #[inline(always)]
+    fn forces<K: Kernel, B: Boundary, S: Separation, C: Correction, const MOM: bool>(
+        &self,
+        bnd: &B,
+        sep: S,
+        buf: &mut plain::PairBuf,
+        dst: &mut [ForceOut],
+    ) {
+        let (p, gath, visc) = (self.parts, self.gath, self.visc);
+        let (pt, pf, stride) = (self.pt, self.pf, self.stride);
+        for (k, a) in self.g.range().enumerate() {
+            dst[k] = match self.active[a] {
+                true if C::WIDTH == 0 && visc.conductivity > 0.0 => {
+                    plain::particle_force::<K, S, true, MOM>(sep, p, pt, pf, a, gath, visc, buf)
+                }
+                true if C::WIDTH == 0 => {
+                    plain::particle_force::<K, S, false, MOM>(sep, p, pt, pf, a, gath, visc, buf)
+                }
+                true => corrected_force::<K, B, C>(
+                    bnd,
+                    p,
+                    pt,
+                    &self.corr[a * stride..(a + 1) * stride],
+                    a,
+                    gath,
+                    visc,
+                    self.zf,
+                ),
+                false => ForceOut::default(),
+            };
+        }
+    }
 }
 
 /// Lanes of the pair sums (fixed, so the order does not depend on the

@@ -14,7 +14,7 @@ use super::Gathered;
 use crate::hydro::density::PairScratch;
 use crate::hydro::partition_of_unity::{moments, Moments};
 use crate::kernel::Kernel;
-use crate::space::Boundary;
+use crate::space::Separation;
 
 /// Per-thread buffers: the list's candidate slots and the list itself.
 #[derive(Debug, Default, Clone)]
@@ -28,15 +28,16 @@ impl MomentList {
     /// separations from the candidates `g` are `all` (the force loop's
     /// first pass).
     #[inline(always)]
-    pub(super) fn moments<K: Kernel, B: Boundary>(
+    pub(super) fn moments<K: Kernel, S: Separation>(
         &mut self,
-        bnd: &B,
+        sep: S,
         xa: [f64; 3],
         h: f64,
         all: &[f64],
         g: &Gathered,
     ) -> Moments {
         let n = g.idx.len();
+        let sep = sep.slice(0..n);
         let h2 = h * h;
         // The candidates within H, compacted in order (as `select_within`).
         let all = &all[..n];
@@ -56,9 +57,9 @@ impl MomentList {
             let j = j as usize;
             r2[e] = all[j];
             w[e] = vol[j];
-            dx[e] = bnd.separation(xs[j] - xa[0], 0);
-            dy[e] = bnd.separation(ys[j] - xa[1], 1);
-            dz[e] = bnd.separation(zs[j] - xa[2], 2);
+            dx[e] = sep.b_minus_a(xs[j] - xa[0], j, 0);
+            dy[e] = sep.b_minus_a(ys[j] - xa[1], j, 1);
+            dz[e] = sep.b_minus_a(zs[j] - xa[2], j, 2);
         }
         l.len = k;
         moments::<K>(h, l)

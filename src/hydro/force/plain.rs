@@ -23,7 +23,7 @@ use super::{gather, Fields, ForceOut, Gathered, ViscosityParams, LANES};
 use crate::hydro::partition_of_unity::Moments;
 use crate::kernel::Kernel;
 use crate::particles::Particles;
-use crate::space::Boundary;
+use crate::space::Separation;
 
 /// Per-thread buffers of the dense loop: the pairs' candidate slots, their
 /// packed neighbour fields and the per-pair terms.
@@ -59,14 +59,15 @@ impl PairBuf {
     /// Passes 1 and 2: the pairs of the particle at `xa` with support
     /// radius² `ha2` and store index `a` among the candidates `g`.
     #[inline(always)]
-    fn select<B: Boundary>(&mut self, bnd: &B, xa: [f64; 3], ha2: f64, a: usize, g: &Gathered) {
+    fn select<S: Separation>(&mut self, sep: S, xa: [f64; 3], ha2: f64, a: usize, g: &Gathered) {
         let n = g.idx.len();
+        let sep = sep.slice(0..n);
         self.all.resize(n, 0.0);
         let (xs, ys, zs) = (&g.x[0][..n], &g.x[1][..n], &g.x[2][..n]);
         for (j, r2) in self.all.iter_mut().enumerate() {
-            let dx = bnd.separation(xa[0] - xs[j], 0);
-            let dy = bnd.separation(xa[1] - ys[j], 1);
-            let dz = bnd.separation(xa[2] - zs[j], 2);
+            let dx = sep.a_minus_b(xa[0] - xs[j], j, 0);
+            let dy = sep.a_minus_b(xa[1] - ys[j], j, 1);
+            let dz = sep.a_minus_b(xa[2] - zs[j], j, 2);
             *r2 = dx * dx + dy * dy + dz * dz;
         }
         // a's own slot: the candidates come in index order.
@@ -77,8 +78,9 @@ impl PairBuf {
 
     /// Pass 3: the pairs' separations and neighbour fields, packed.
     #[inline(always)]
-    fn pack<B: Boundary, const COND: bool>(&mut self, bnd: &B, xa: [f64; 3], g: &Gathered) {
+    fn pack<S: Separation, const COND: bool>(&mut self, sep: S, xa: [f64; 3], g: &Gathered) {
         let (k, n) = (self.slot.len(), g.idx.len());
+        let sep = sep.slice(0..n);
         let [dx, dy, dz] = &mut self.d;
         resize(&mut [dx, dy, dz, &mut self.r2], k);
         // Local slices: the stores cannot alias the loads, and nothing is
@@ -88,9 +90,9 @@ impl PairBuf {
         let (dx, dy, dz, r2) = (&mut dx[..k], &mut dy[..k], &mut dz[..k], &mut self.r2[..k]);
         for (m, &j) in slot.iter().enumerate() {
             let j = j as usize;
-            dx[m] = bnd.separation(xa[0] - gx[j], 0);
-            dy[m] = bnd.separation(xa[1] - gy[j], 1);
-            dz[m] = bnd.separation(xa[2] - gz[j], 2);
+            dx[m] = sep.a_minus_b(xa[0] - gx[j], j, 0);
+            dy[m] = sep.a_minus_b(xa[1] - gy[j], j, 1);
+            dz[m] = sep.a_minus_b(xa[2] - gz[j], j, 2);
             r2[m] = all[j];
         }
         self.f.pack::<COND>(&g.f, slot, n);
@@ -145,11 +147,12 @@ struct Own {
 
 /// The uncorrected force loop of particle a (the equations of the module
 /// doc of [`super`]) over the candidates `g`, conduction with `COND`, a's
-/// partition-of-unity moments with `MOM`.
+/// partition-of-unity moments with `MOM`. The separations are `sep`'s: the
+/// boundary's per pair, or the images chosen for the group.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub(super) fn particle_force<K: Kernel, B: Boundary, const COND: bool, const MOM: bool>(
-    bnd: &B,
+pub(super) fn particle_force<K: Kernel, S: Separation, const COND: bool, const MOM: bool>(
+    sep: S,
     p: &Particles,
     pt: &[f64],
     pf: &[f64],
@@ -175,12 +178,12 @@ pub(super) fn particle_force<K: Kernel, B: Boundary, const COND: bool, const MOM
         u: p.u[a],
         p: p.pressure[a],
     };
-    buf.select(bnd, xa, ha * ha, a, g);
+    buf.select(sep, xa, ha * ha, a, g);
     let moments = match MOM {
-        true => buf.moments.moments::<K, B>(bnd, xa, ha, &buf.all, g),
+        true => buf.moments.moments::<K, S>(sep, xa, ha, &buf.all, g),
         false => Moments::default(),
     };
-    buf.pack::<B, COND>(bnd, xa, g);
+    buf.pack::<S, COND>(sep, xa, g);
     pair_terms::<K, COND>(&own, visc, buf);
     let k = buf.slot.len();
     let mut acc = [[0.0; LANES]; 3];
