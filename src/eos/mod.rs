@@ -145,5 +145,59 @@ impl Eos {
     }
 }
 
+impl Eos {
+    /// The state of a run of particles from their densities: with a
+    /// barotropic kind u = the compression energy, then P and c, exactly as
+    /// [`Eos::compression_energy`] and [`Eos::pressure_and_sound_speed`]
+    /// give them particle by particle (the same expressions, so the same
+    /// bits). The kind is matched once for the run, and the barotropic
+    /// form takes its (ρ/ρ_crit)^(γ−1) once for u, P and c.
+    pub fn states(
+        &self,
+        rho: &[f64],
+        u: &mut [f64],
+        pressure: &mut [f64],
+        sound_speed: &mut [f64],
+    ) {
+        let n = rho.len();
+        let (u, pressure, sound_speed) = (&mut u[..n], &mut pressure[..n], &mut sound_speed[..n]);
+        match self {
+            Eos::Barotropic {
+                c0,
+                rho_crit,
+                gamma,
+            } => {
+                for i in 0..n {
+                    let r = rho[i] / rho_crit;
+                    let x = r.powf(gamma - 1.0);
+                    u[i] = c0 * c0 * (r.ln() + (x - 1.0) / (gamma - 1.0));
+                    pressure[i] = c0 * c0 * rho[i] * (1.0 + x);
+                    sound_speed[i] = (c0 * c0 * (1.0 + gamma * x)).sqrt();
+                }
+            }
+            Eos::Isothermal { c0, rho_ref } => {
+                for i in 0..n {
+                    u[i] = c0 * c0 * (rho[i] / rho_ref).ln();
+                    pressure[i] = c0 * c0 * rho[i];
+                    sound_speed[i] = *c0;
+                }
+            }
+            Eos::Ideal { .. } => {
+                for i in 0..n {
+                    (pressure[i], sound_speed[i]) = self.pressure_and_sound_speed(rho[i], u[i]);
+                }
+            }
+            Eos::Piecewise { .. } | Eos::Polytropic { .. } => {
+                for i in 0..n {
+                    if let Some(e) = self.compression_energy(rho[i]) {
+                        u[i] = e;
+                    }
+                    (pressure[i], sound_speed[i]) = self.pressure_and_sound_speed(rho[i], u[i]);
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests;

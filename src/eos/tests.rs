@@ -136,3 +136,28 @@ fn missing_keys_are_named() {
     .to_string();
     assert!(e.contains("eos.gamma"), "{e}");
 }
+
+/// `Eos::states` over a run of particles gives, bit for bit, what
+/// `compression_energy` and `pressure_and_sound_speed` give one particle at
+/// a time (the EOS stage's former loop), for every kind, ideal included.
+#[test]
+fn states_of_a_run_are_the_per_particle_states_bit_for_bit() {
+    let rho: Vec<f64> = (0..400).map(|k| 1e-3 * 1.037f64.powi(k)).collect();
+    let u0: Vec<f64> = (0..400).map(|k| 0.1 + 0.01 * k as f64).collect();
+    let mut all = kinds();
+    all.push(Eos::Ideal { gamma: 5.0 / 3.0 });
+    for e in all {
+        let (mut u, mut p, mut c) = (u0.clone(), vec![0.0; 400], vec![0.0; 400]);
+        e.states(&rho, &mut u, &mut p, &mut c);
+        for i in 0..rho.len() {
+            let ui = e.compression_energy(rho[i]).unwrap_or(u0[i]);
+            let (pi, ci) = e.pressure_and_sound_speed(rho[i], ui);
+            assert_eq!(
+                [u[i].to_bits(), p[i].to_bits(), c[i].to_bits()],
+                [ui.to_bits(), pi.to_bits(), ci.to_bits()],
+                "{e:?} at rho = {}",
+                rho[i]
+            );
+        }
+    }
+}

@@ -27,14 +27,13 @@ impl<K: Kernel, B: Boundary> Stage<K, B> for EosStage {
 
     fn run(&mut self, _cx: &Ctx<'_, B>, st: &mut State) -> Result<()> {
         let p = &mut st.parts;
-        for i in st.halo.local.clone() {
-            if let Some(u) = self.0.compression_energy(p.rho[i]) {
-                p.u[i] = u;
-            }
-            let (pr, c) = self.0.pressure_and_sound_speed(p.rho[i], p.u[i]);
-            p.pressure[i] = pr;
-            p.sound_speed[i] = c;
-        }
+        let own = st.halo.local.clone();
+        self.0.states(
+            &p.rho[own.clone()],
+            &mut p.u[own.clone()],
+            &mut p.pressure[own.clone()],
+            &mut p.sound_speed[own],
+        );
         Ok(())
     }
 }
