@@ -18,8 +18,10 @@ impl Comm {
         }
         let send_counts: Vec<i32> = send.iter().map(|v| count_i32(v.len())).collect();
         let mut recv_counts = vec![0i32; size];
-        self.world
-            .all_to_all_into(&send_counts[..], &mut recv_counts[..]);
+        collective!(
+            self,
+            all_to_all_into / immediate_all_to_all_into(&send_counts[..], &mut recv_counts[..])
+        );
         let me = self.rank();
         let sent: usize = send
             .iter()
@@ -36,7 +38,10 @@ impl Comm {
         {
             let sp = Partition::new(&flat[..], &send_counts[..], &send_displs[..]);
             let mut rp = PartitionMut::new(&mut recv[..], &recv_counts[..], &recv_displs[..]);
-            self.world.all_to_all_varcount_into(&sp, &mut rp);
+            collective!(
+                self,
+                all_to_all_varcount_into / immediate_all_to_all_varcount_into(&sp, &mut rp)
+            );
         }
         split_by(&recv, &recv_counts)
     }
@@ -52,7 +57,10 @@ impl Comm {
         let mut out = vec![0u64; total];
         {
             let mut part = PartitionMut::new(&mut out[..], &counts[..], &displs[..]);
-            self.world.all_gather_varcount_into(local, &mut part);
+            collective!(
+                self,
+                all_gather_varcount_into / immediate_all_gather_varcount_into(local, &mut part)
+            );
         }
         let sent = local.len() * (self.size() - 1);
         self.bytes_sent.set(self.bytes_sent.get() + 8 * sent as u64);

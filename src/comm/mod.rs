@@ -10,6 +10,23 @@ use mpi::collective::SystemOperation;
 use mpi::topology::{Communicator, SimpleCommunicator};
 use mpi::traits::*;
 
+/// `$comm.world.$blocking(args)`; on an oversubscribed node its
+/// non-blocking form `$immediate`, waited for by [`wait_yielding`]. The
+/// two are the same collective (the integer, min and max reductions and the
+/// exchanges give the same bits either way; an f64 sum, which only the
+/// diagnostics take, may differ in its last bits on such a node).
+macro_rules! collective {
+    ($comm:expr, $blocking:ident / $immediate:ident ($($arg:expr),* $(,)?)) => {
+        if $comm.oversubscribed {
+            mpi::request::scope(|scope| {
+                $crate::comm::wait_yielding($comm.world.$immediate(scope, $($arg),*))
+            })
+        } else {
+            $comm.world.$blocking($($arg),*)
+        }
+    };
+}
+
 mod exact;
 mod exchange;
 
@@ -19,6 +36,9 @@ pub struct Comm {
     /// Bytes this rank has sent point to point (all-to-all exchanges), for
     /// the per-step traffic figure.
     bytes_sent: std::cell::Cell<u64>,
+    /// More ranks on this node than it has cores: each collective then
+    /// waits by testing and yielding its core ([`wait_yielding`]).
+    oversubscribed: bool,
     // Dropped last: finalises MPI.
     _universe: mpi::environment::Universe,
 }
@@ -29,9 +49,12 @@ impl Comm {
     pub fn init() -> Comm {
         let universe = mpi::initialize().expect("MPI initialised twice");
         let world = universe.world();
+        let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+        let on_node = world.split_shared(world.rank()).size() as usize;
         Comm {
             world,
             bytes_sent: std::cell::Cell::new(0),
+            oversubscribed: on_node > cores,
             _universe: universe,
         }
     }
@@ -60,8 +83,11 @@ impl Comm {
     /// Global sums of a slice of f64, element by element.
     pub fn sum_f64s(&self, local: &[f64]) -> Vec<f64> {
         let mut out = vec![0.0; local.len()];
-        self.world
-            .all_reduce_into(local, &mut out[..], SystemOperation::sum());
+        collective!(
+            self,
+            all_reduce_into
+                / immediate_all_reduce_into(local, &mut out[..], SystemOperation::sum())
+        );
         out
     }
 
@@ -74,48 +100,61 @@ impl Comm {
     /// reduction order).
     pub fn sum_u64s(&self, local: &[u64]) -> Vec<u64> {
         let mut out = vec![0u64; local.len()];
-        self.world
-            .all_reduce_into(local, &mut out[..], SystemOperation::sum());
+        collective!(
+            self,
+            all_reduce_into
+                / immediate_all_reduce_into(local, &mut out[..], SystemOperation::sum())
+        );
         out
     }
 
     /// Global sum of integers.
     pub fn sum_u64(&self, x: u64) -> u64 {
         let mut out = 0u64;
-        self.world
-            .all_reduce_into(&x, &mut out, SystemOperation::sum());
+        collective!(
+            self,
+            all_reduce_into / immediate_all_reduce_into(&x, &mut out, SystemOperation::sum())
+        );
         out
     }
 
     /// Global minimum.
     pub fn min_f64(&self, x: f64) -> f64 {
         let mut out = 0.0;
-        self.world
-            .all_reduce_into(&x, &mut out, SystemOperation::min());
+        collective!(
+            self,
+            all_reduce_into / immediate_all_reduce_into(&x, &mut out, SystemOperation::min())
+        );
         out
     }
 
     /// Global maximum.
     pub fn max_f64(&self, x: f64) -> f64 {
         let mut out = 0.0;
-        self.world
-            .all_reduce_into(&x, &mut out, SystemOperation::max());
+        collective!(
+            self,
+            all_reduce_into / immediate_all_reduce_into(&x, &mut out, SystemOperation::max())
+        );
         out
     }
 
     /// Global minimum of integers.
     pub fn min_u64(&self, x: u64) -> u64 {
         let mut out = 0;
-        self.world
-            .all_reduce_into(&x, &mut out, SystemOperation::min());
+        collective!(
+            self,
+            all_reduce_into / immediate_all_reduce_into(&x, &mut out, SystemOperation::min())
+        );
         out
     }
 
     /// Global maximum of integers.
     pub fn max_u64(&self, x: u64) -> u64 {
         let mut out = 0;
-        self.world
-            .all_reduce_into(&x, &mut out, SystemOperation::max());
+        collective!(
+            self,
+            all_reduce_into / immediate_all_reduce_into(&x, &mut out, SystemOperation::max())
+        );
         out
     }
 
@@ -181,20 +220,49 @@ impl Comm {
         let mut out = vec![0.0; total];
         {
             let mut part = mpi::datatype::PartitionMut::new(&mut out[..], &counts[..], &displs[..]);
-            self.world.all_gather_varcount_into(local, &mut part);
+            collective!(
+                self,
+                all_gather_varcount_into / immediate_all_gather_varcount_into(local, &mut part)
+            );
         }
         out
     }
 
     fn all_counts(&self, n: usize) -> Vec<i32> {
         let mut counts = vec![0i32; self.size()];
-        self.world.all_gather_into(&(n as i32), &mut counts[..]);
+        let n = n as i32;
+        collective!(
+            self,
+            all_gather_into / immediate_all_gather_into(&n, &mut counts[..])
+        );
         counts
     }
 
     /// Blocks until every rank arrives.
     pub fn barrier(&self) {
-        self.world.barrier();
+        match self.oversubscribed {
+            true => wait_yielding(self.world.immediate_barrier()),
+            false => self.world.barrier(),
+        }
+    }
+}
+
+/// Waits for `request` by testing it and yielding the core between tests.
+/// MPICH's blocking calls wait by polling: on a node with more ranks than
+/// cores a polling rank holds the core that the rank it waits for needs,
+/// until the scheduler's time slice ends (a 2 000-particle Evrard run took
+/// 14 s on 3 ranks of 2 cores against 0.4 s on 2).
+fn wait_yielding<'a, D: ?Sized, S: mpi::request::Scope<'a>>(
+    mut request: mpi::request::Request<'a, D, S>,
+) {
+    loop {
+        match request.test() {
+            Ok(_) => return,
+            Err(pending) => {
+                request = pending;
+                std::thread::yield_now();
+            }
+        }
     }
 }
 
