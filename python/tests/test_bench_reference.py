@@ -1,6 +1,7 @@
 """scripts/bench/bench_reference.py (issue 20's table) at its ``--quick``
-size: one Sod row runs, and its printed and CSV figures are finite and agree
-with the run's own diagnostics.csv. No wall time is asserted."""
+size: one Sod row runs (with a key of ``--set`` on top), and its printed and
+CSV figures are finite and agree with the run's own diagnostics.csv. No wall
+time is asserted."""
 
 from __future__ import annotations
 
@@ -9,6 +10,8 @@ import math
 import subprocess
 import sys
 from pathlib import Path
+
+import h5py
 
 from consph import tools as ct
 from consph.validation import sod
@@ -23,8 +26,8 @@ FIELDS = ("wall", "cpu", "updates", "us_per_update", "step_us_per_update", "loop
 def test_quick_sod_row(tmp_path):
     table = tmp_path / "bench.csv"
     proc = ct.call([sys.executable, str(SCRIPT), "--quick", "--rows", "sod200",
-                    "--threads", "1", "--out", str(tmp_path / "runs"), "--csv", str(table)],
-                   timeout=600)
+                    "--threads", "1", "--out", str(tmp_path / "runs"), "--csv", str(table),
+                    "--set", "sph.h_tolerance=1e-5"], timeout=600)
     assert proc.returncode == 0, proc.stderr
     assert "Sod, n = 200" in proc.stdout and "us per update" in proc.stdout, proc.stdout
     with open(table) as fh:
@@ -35,6 +38,9 @@ def test_quick_sod_row(tmp_path):
     # At t_end 0.02 the reference's longest step is 0.02 / 2 = 0.01.
     assert float(row["max_dt"]) == 0.01, row
 
+    # --set reached the run (the table's rows leave the tolerance at 1e-6).
+    with h5py.File(ct.snapshot_paths(tmp_path / "runs" / "sod200")[-1]) as f:
+        assert f["Parameters"].attrs["sph.h_tolerance"] == 1e-5
     diag = ct.read_diagnostics(tmp_path / "runs" / "sod200")
     updates = sum(d["n_active"] for d in diag[1:])
     assert r["updates"] == updates and int(row["steps"]) == len(diag) - 1
@@ -57,3 +63,9 @@ def test_bad_row_is_refused(tmp_path):
     proc = subprocess.run([sys.executable, str(SCRIPT), "--rows", "sod999"],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and "sod999" in proc.stderr, proc.stderr
+
+
+def test_bad_set_is_refused(tmp_path):
+    proc = subprocess.run([sys.executable, str(SCRIPT), "--rows", "sod200", "--set", "h_tolerance"],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and "KEY=VALUE" in proc.stderr, proc.stderr

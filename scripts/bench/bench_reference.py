@@ -60,7 +60,10 @@ updates against the reference's 6.7e6, L1 0.00835 against 0.0083.
 
     .venv/bin/python scripts/bench/bench_reference.py [--rows sod85,sod200,sod400,evrard]
         [--repeat 1] [--quick] [--threads 2] [--max-dt DT] [--bin target/release/consph]
-        [--out DIR] [--csv FILE]
+        [--out DIR] [--csv FILE] [--set KEY=VALUE ...]
+
+``--set``: a scene key on top of every row's settings, e.g. ``--set
+sph.h_tolerance=1e-4`` for what the h solve's tolerance costs and buys.
 
 ``--quick``: the same rows at 1/8 of the particles (13 122 in the tube,
 2 500 in the sphere), n = 200 for the n = 400 row (n = 400 would need H
@@ -80,6 +83,7 @@ import resource
 import sys
 import tempfile
 import time
+import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -297,7 +301,19 @@ def main() -> int:
     ap.add_argument("--out", type=Path, default=None, help="run directories (default: a "
                     "new temporary directory)")
     ap.add_argument("--csv", type=Path, default=None, help="write one line per row here")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a scene key for every row on top of the table's settings (a TOML "
+                         "value), e.g. --set sph.h_tolerance=1e-4; repeatable")
     a = ap.parse_args()
+    extra = {}
+    for item in a.set:
+        key, eq, value = item.partition("=")
+        if not eq or not key.strip():
+            ap.error(f"--set {item!r}: expected KEY=VALUE, e.g. sph.h_tolerance=1e-4")
+        try:
+            extra[key.strip()] = tomllib.loads(f"v = {value}")["v"]
+        except tomllib.TOMLDecodeError:
+            extra[key.strip()] = value
     names = [s.strip() for s in a.rows.split(",") if s.strip()]
     unknown = [s for s in names if s not in ROWS]
     if unknown or not names or a.repeat < 1:
@@ -309,7 +325,7 @@ def main() -> int:
     results = []
     for name in names:
         row = ROWS[name]
-        sets = overrides(row, a.quick, a.max_dt)
+        sets = {**overrides(row, a.quick, a.max_dt), **extra}
         r = measure(row, base, sets, a.threads, binary, a.repeat)
         results.append(r)
         print(report(row, r, a.quick), flush=True)
