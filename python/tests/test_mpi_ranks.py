@@ -208,7 +208,8 @@ def test_limiter_wake_ups_across_ranks_match_one_rank(tmp_path):
     sets = {"initial_conditions.n_particles": 4000, "time.stop_density_g_cm3": 1e-15,
             "output.snapshot_densities_g_cm3": [1e-16, 3e-16], "gravity.solver": "direct"}
     one, two = tmp_path / "one", tmp_path / "two"
-    ct.run(BOSS, one, sets, threads=1, timeout=600)
+    # One rank on both cores (the results do not depend on the threads).
+    ct.run(BOSS, one, sets, threads=2, timeout=600)
     ct.run(BOSS, two, sets, threads=1, mpirun=mpirun(2), timeout=900)
     r1, r2 = assert_same_steps(one, two, cols=("step", "time", "dt", "n_active", "n_woken"))
     assert sum(r["n_woken"] for r in r1) > 0, "no wake-ups: the test tests nothing"

@@ -261,9 +261,9 @@ def mpirun(ranks: int) -> list[str]:
     return shlex.split(ct.mpirun_prefix(ranks) or "")
 
 
-def run_argv(out: Path, ranks: int, sets: dict) -> list[str]:
+def run_argv(out: Path, ranks: int, sets: dict, threads: int = 1) -> list[str]:
     return mpirun(ranks) + [str(ct.find_binary()), "run", str(BB), "--out", str(out),
-                            "--threads", "1", "-q"] + ct.set_args(sets)
+                            "--threads", str(threads), "-q"] + ct.set_args(sets)
 
 
 def run_env() -> dict:
@@ -288,7 +288,9 @@ def mass_of(path: Path) -> float:
 def test_the_collapse_with_sinks_is_the_same_on_one_and_two_ranks(collapse_two_ranks, tmp_path):
     two = collapse_two_ranks
     one = tmp_path / "r1"
-    subprocess.run(run_argv(one, 1, CHECKPOINTED), check=True, capture_output=True,
+    # One rank on both cores (the results do not depend on the threads):
+    # 24 s against 40 s on one thread.
+    subprocess.run(run_argv(one, 1, CHECKPOINTED, threads=2), check=True, capture_output=True,
                    timeout=TIMEOUT, env=run_env())
     rows = read_csv(two / "sinks.csv")
     ids = sorted({int(r["id"]) for r in rows})
