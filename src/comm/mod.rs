@@ -36,6 +36,8 @@ pub struct Comm {
     /// Bytes this rank has sent point to point (all-to-all exchanges), for
     /// the per-step traffic figure.
     bytes_sent: std::cell::Cell<u64>,
+    /// Ranks on this node (shared-memory split), found once at start.
+    on_node: usize,
     /// More ranks on this node than it has cores: each collective then
     /// waits by testing and yielding its core ([`wait_yielding`]).
     oversubscribed: bool,
@@ -54,6 +56,7 @@ impl Comm {
         Comm {
             world,
             bytes_sent: std::cell::Cell::new(0),
+            on_node,
             oversubscribed: on_node > cores,
             _universe: universe,
         }
@@ -77,7 +80,7 @@ impl Comm {
     /// Number of ranks on this node (shared-memory split), for choosing the
     /// threads per rank.
     pub fn ranks_on_node(&self) -> usize {
-        self.world.split_shared(self.world.rank()).size() as usize
+        self.on_node
     }
 
     /// Global sums of a slice of f64, element by element.
