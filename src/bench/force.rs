@@ -3,7 +3,11 @@
 //! with r < max(H_a, H_b), after an h solve, at several n; reported as pair
 //! interactions per second per core, with the share of the candidate
 //! search (the scatter tree) and the gradient pass (M0, ∇·v, ∇×v) beside
-//! it.
+//! it. Two counts say where the loop's work goes and what pair symmetry
+//! could take off it: the candidates a member scans per pair it keeps,
+//! and the share of pairs whose two ends are members of one group — the
+//! only pairs whose kernels and geometry one pass can give both ends
+//! while each particle still adds its own terms in its canonical order.
 
 use super::BenchArgs;
 use crate::hydro::correction::NoCorrection;
@@ -15,7 +19,7 @@ use crate::neighbours::{NeighbourTree, ScatterTree};
 use crate::particles::Particles;
 use crate::problems::{random_positions, Rng};
 use crate::space::{build_groups, sort_order};
-use crate::space::{Periodic, SimBox};
+use crate::space::{Boundary, Group, Periodic, SimBox};
 use crate::Result;
 use rayon::prelude::*;
 use std::time::Instant;
@@ -59,8 +63,16 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<()> {
          α = 1 + Balsara + conduction, {threads} thread(s)"
     );
     println!(
-        "{:>6} {:>9} {:>12} {:>10} {:>10} {:>11} {:>12}",
-        "n", "force s", "pairs/s/c", "search %", "grad s", "+moments s", "pairs/part"
+        "{:>6} {:>9} {:>12} {:>10} {:>10} {:>11} {:>12} {:>10} {:>12}",
+        "n",
+        "force s",
+        "pairs/s/c",
+        "search %",
+        "grad s",
+        "+moments s",
+        "pairs/part",
+        "cand/pair",
+        "same-group %"
     );
     for &nn in &args.neighbours {
         let h_max = 0.5 * (1.0 - 1e-12);
@@ -82,15 +94,17 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<()> {
         let grad_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let scatter = ScatterTree::build(&groups, &p.h);
-        let found: usize = groups
+        // Candidates per group, and the scans of them (each member scans
+        // its group's).
+        let (found, scanned): (usize, usize) = groups
             .par_iter()
             .map_init(Vec::new, |v: &mut Vec<u32>, g| {
                 v.clear();
                 let hm = p.h[g.range()].iter().copied().fold(0.0, f64::max);
                 scatter.candidates(&bnd, g, hm, &p.pos, &p.h, v);
-                v.len()
+                (v.len(), v.len() * g.range().len())
             })
-            .sum();
+            .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
         let search_s = t.elapsed().as_secs_f64();
         assert!(found > 0);
         // Best of three: the machine drifts and other jobs share it.
@@ -121,16 +135,79 @@ pub(super) fn run(args: &BenchArgs, threads: usize) -> Result<()> {
         let (force_s, out) = best_of_three!(false);
         let (fused_s, _) = best_of_three!(true);
         let pairs: u64 = out.iter().map(|f| f.pairs as u64).sum();
+        let same = same_group_pairs(&bnd, &p, &groups);
         println!(
-            "{:>6} {:>9.3} {:>12.3e} {:>9.1}% {:>10.3} {:>11.3} {:>12.1}",
+            "{:>6} {:>9.3} {:>12.3e} {:>9.1}% {:>10.3} {:>11.3} {:>12.1} {:>10.2} {:>11.1}%",
             nn,
             force_s,
             pairs as f64 / force_s / threads as f64,
             100.0 * search_s / force_s,
             grad_s,
             fused_s,
-            pairs as f64 / n as f64
+            pairs as f64 / n as f64,
+            scanned as f64 / pairs as f64,
+            100.0 * same as f64 / pairs as f64
         );
     }
     Ok(())
+}
+
+/// The ordered pairs (a, b), a ≠ b, with r_ab < max(H_a, H_b) whose two
+/// ends are members of one group, by direct count within each group.
+fn same_group_pairs<B: Boundary>(bnd: &B, p: &Particles, groups: &[Group]) -> u64 {
+    groups
+        .par_iter()
+        .map(|g| {
+            let mut k = 0u64;
+            for a in g.range() {
+                for b in g.range() {
+                    let d = [0, 1, 2].map(|d| bnd.separation(p.pos[a][d] - p.pos[b][d], d));
+                    let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                    let h = p.h[a].max(p.h[b]);
+                    k += (a != b && r2 < h * h) as u64;
+                }
+            }
+            k
+        })
+        .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::space::Open;
+
+    #[test]
+    fn same_group_pairs_counts_both_ends_of_pairs_inside_a_group() {
+        // Group 0: particles 0 and 1 half apart (within 0's H = 0.6, not
+        // 1's), 2 beyond both. Group 1: 3 and 4 within both H; 4 and 2
+        // (another group) within 4's H, which is not counted.
+        let pos = vec![
+            [0.0; 3],
+            [0.5, 0.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [2.2, 0.0, 0.0],
+            [2.25, 0.0, 0.0],
+        ];
+        let mut p = Particles::new(
+            (1..=5).collect(),
+            pos,
+            vec![[0.0; 3]; 5],
+            vec![1.0; 5],
+            vec![1.0; 5],
+        );
+        p.h = vec![0.6, 0.1, 0.1, 0.1, 0.4];
+        let group = |start, end| Group {
+            start,
+            end,
+            centre: [0.0; 3],
+            extent: 0.0,
+            half: [0.0; 3],
+        };
+        let groups = [group(0, 3), group(3, 5)];
+        assert_eq!(same_group_pairs(&Open, &p, &groups), 4);
+        // One group of all five: 0–1, 2–4 and 3–4, both ways (2 and 3
+        // are 0.2 apart, beyond both H).
+        assert_eq!(same_group_pairs(&Open, &p, &[group(0, 5)]), 6);
+    }
 }

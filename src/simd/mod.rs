@@ -120,5 +120,7 @@ unsafe fn with_avx512<R>(f: impl FnOnce() -> R) -> R {
 }
 
 mod compress;
+mod records;
 
 pub use compress::{append_below, slots_below, slots_below_either, SET_LANES};
+pub use records::{columns, Record, RECORD_FIELDS};

@@ -40,6 +40,7 @@ use crate::math::Vec3;
 use crate::neighbours::ScatterTree;
 use crate::particles::Particles;
 use crate::progress::Progress;
+use crate::simd::Record;
 use crate::space::Boundary;
 use crate::space::Group;
 use crate::space::{Images, Separation};
@@ -104,6 +105,10 @@ struct Gathered {
     corr: Vec<f64>,
     /// m/ρ of each candidate, for the moments (filled only with them).
     vol: Vec<f64>,
+    /// The plain loop's eleven neighbour fields of each candidate side by
+    /// side (v, m, pf, 1/H, σ/H⁵, c, ρ, α, f^B: the order of
+    /// [`Gathered::fill_records`]), which its pack spreads into columns.
+    rec: Vec<Record>,
 }
 
 impl Gathered {
@@ -149,6 +154,20 @@ impl Gathered {
             idx,
             len,
         );
+    }
+
+    /// The candidates' records for the plain loop's pack, from the fields
+    /// gathered (once per group, not once per pair).
+    fn fill_records(&mut self) {
+        let f = &self.f;
+        let n = self.idx.len();
+        self.rec.clear();
+        self.rec.extend((0..n).map(|j| {
+            Record([
+                f.v[0][j], f.v[1][j], f.v[2][j], f.m[j], f.pf[j], f.inv_h[j], f.norm[j], f.c[j],
+                f.rho[j], f.alpha[j], f.bal[j], 0.0,
+            ])
+        }));
     }
 
     /// The candidates' volumes m/ρ, once per group rather than once per
@@ -267,6 +286,9 @@ pub fn hydro_forces<K: Kernel, B: Boundary, C: Correction, const MOM: bool>(
             gath.idx.clear();
             tree.candidates(bnd, g, g_hmax, &parts.pos, &parts.h, &mut gath.idx);
             gath.fill(parts, pf, K::SIGMA);
+            if C::WIDTH == 0 {
+                gath.fill_records();
+            }
             if C::WIDTH > 0 && C::CONSERVATIVE {
                 gath.fill_corrections(corr, stride);
             }

@@ -8,7 +8,10 @@
 //! 1. the squared separation of every candidate;
 //! 2. the pairs, r_ab < max(H_a, H_b) and b ≠ a, compacted in candidate
 //!    order (an unconditional store and a cursor advanced by the test);
-//! 3. the pairs' neighbour fields packed side by side ([`PairBuf`]);
+//! 3. the pairs' neighbour fields packed side by side ([`PairBuf`]): the
+//!    separations recomputed per pair, the eleven fields of every loop
+//!    spread from the candidates' records (`simd::columns`), u and P
+//!    (with conduction) gathered;
 //! 4. the pair terms of the module doc of [`super`] (pressure with grad-h
 //!    terms, viscosity, conduction), viscosity by selection instead of a
 //!    branch, then added into the fixed lanes.
@@ -23,6 +26,7 @@ use super::{gather, Fields, ForceOut, Gathered, ViscosityParams, LANES};
 use crate::hydro::partition_of_unity::Moments;
 use crate::kernel::Kernel;
 use crate::particles::Particles;
+use crate::simd::{columns, Record};
 use crate::space::Separation;
 
 /// Per-thread buffers of the dense loop: the pairs' candidate slots, their
@@ -95,34 +99,26 @@ impl PairBuf {
             dz[m] = sep.a_minus_b(xa[2] - gz[j], j, 2);
             r2[m] = all[j];
         }
-        self.f.pack::<COND>(&g.f, slot, n);
+        self.f.pack::<COND>(&g.f, &g.rec, slot, n);
     }
 }
 
 impl Fields {
-    /// `self[m] = from[slot[m]]` for every field (u and P with `COND`).
+    /// `self[m] = from[slot[m]]` for every field (u and P with `COND`),
+    /// the eleven of every loop from the candidates' records `rec` (in
+    /// the order of `Gathered::fill_records`).
     #[inline(always)]
-    fn pack<const COND: bool>(&mut self, from: &Fields, slot: &[u32], n: usize) {
-        // A few fields per pass: with all eleven in one loop their
-        // pointers spill, and every copy reloads one from the stack.
-        let f = from;
+    fn pack<const COND: bool>(&mut self, from: &Fields, rec: &[Record], slot: &[u32], n: usize) {
         let [vx, vy, vz] = &mut self.v;
-        gather(
-            [vx, vy, vz, &mut self.m],
-            [&f.v[0], &f.v[1], &f.v[2], &f.m],
+        let (m, pf, inv_h, norm) = (&mut self.m, &mut self.pf, &mut self.inv_h, &mut self.norm);
+        let (c, rho, alpha, bal) = (&mut self.c, &mut self.rho, &mut self.alpha, &mut self.bal);
+        columns(
+            rec,
             slot,
-            n,
+            [vx, vy, vz, m, pf, inv_h, norm, c, rho, alpha, bal],
         );
-        let (pf, inv_h, norm) = (&mut self.pf, &mut self.inv_h, &mut self.norm);
-        gather(
-            [pf, inv_h, norm, &mut self.c],
-            [&f.pf, &f.inv_h, &f.norm, &f.c],
-            slot,
-            n,
-        );
-        let (rho, alpha, bal) = (&mut self.rho, &mut self.alpha, &mut self.bal);
-        gather([rho, alpha, bal], [&f.rho, &f.alpha, &f.bal], slot, n);
         if COND {
+            let f = from;
             gather([&mut self.u, &mut self.p], [&f.u, &f.p], slot, n);
         }
     }
