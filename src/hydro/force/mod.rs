@@ -27,6 +27,7 @@
 //! rounding and energy to the time integration. The loop visits every b
 //! with r_ab < max(H_a, H_b) ([`ScatterTree`]), in index order.
 
+mod gathered;
 mod moments;
 mod params;
 mod plain;
@@ -40,10 +41,10 @@ use crate::math::Vec3;
 use crate::neighbours::ScatterTree;
 use crate::particles::Particles;
 use crate::progress::Progress;
-use crate::simd::Record;
 use crate::space::Boundary;
 use crate::space::Group;
 use crate::space::{Images, Separation};
+use gathered::Gathered;
 use rayon::prelude::*;
 
 /// What the force loop gives per particle.
@@ -65,156 +66,6 @@ pub struct ForceOut {
     pub pairs: u32,
     /// M0, G and M1 (with `MOM`; the nearest separation not yet scaled).
     pub moments: Moments,
-}
-
-/// The fields of the neighbours b that the force loops read, as structure
-/// of arrays: per candidate in [`Gathered`], per pair in the dense loop's
-/// buffer.
-#[derive(Debug, Default, Clone)]
-struct Fields {
-    v: [Vec<f64>; 3],
-    m: Vec<f64>,
-    /// 1/H and σ/H⁵.
-    inv_h: Vec<f64>,
-    norm: Vec<f64>,
-    /// f (P / ρ² + G ζ / 2), the factor of the acceleration.
-    pf: Vec<f64>,
-    c: Vec<f64>,
-    rho: Vec<f64>,
-    alpha: Vec<f64>,
-    bal: Vec<f64>,
-    u: Vec<f64>,
-    p: Vec<f64>,
-}
-
-/// Neighbour fields, gathered per group as structure of arrays.
-#[derive(Debug, Default, Clone)]
-struct Gathered {
-    idx: Vec<u32>,
-    x: [Vec<f64>; 3],
-    /// H² of each candidate.
-    h2: Vec<f64>,
-    f: Fields,
-    /// f P / ρ² and f G ζ / 2 apart, the two parts of `pf` (filled only
-    /// for a matrix correction with adaptive softening, whose corrected
-    /// gradients act on the first but not on the second).
-    pt: Vec<f64>,
-    zf: Vec<f64>,
-    /// The correction's operator of each candidate (`FLAG + C::WIDTH`
-    /// floats), when the scheme reads b's.
-    corr: Vec<f64>,
-    /// m/ρ of each candidate, for the moments (filled only with them).
-    vol: Vec<f64>,
-    /// The plain loop's eleven neighbour fields of each candidate side by
-    /// side (v, m, pf, 1/H, σ/H⁵, c, ρ, α, f^B: the order of
-    /// [`Gathered::fill_records`]), which its pack spreads into columns.
-    rec: Vec<Record>,
-}
-
-impl Gathered {
-    fn fill(&mut self, p: &Particles, pf: &[f64], sigma: f64) {
-        let (n, len) = (self.idx.len(), p.len());
-        let idx = &self.idx[..];
-        // A few fields per pass (as the pair loop's pack): with all of
-        // them in one loop their pointers spill to the stack.
-        let [x, y, z] = &mut self.x;
-        let [vx, vy, vz] = &mut self.f.v;
-        for v in [&mut *x, y, z, vx, vy, vz] {
-            v.resize(n, 0.0);
-        }
-        let (pos, vel) = (&p.pos[..len], &p.vel[..len]);
-        let [x, y, z] = self.x.each_mut().map(|v| &mut v[..n]);
-        let [vx, vy, vz] = self.f.v.each_mut().map(|v| &mut v[..n]);
-        for (m, &i) in idx.iter().enumerate() {
-            let (r, v) = (pos[i as usize], vel[i as usize]);
-            (x[m], y[m], z[m]) = (r[0], r[1], r[2]);
-            (vx[m], vy[m], vz[m]) = (v[0], v[1], v[2]);
-        }
-        let f = &mut self.f;
-        for v in [&mut self.h2, &mut f.inv_h, &mut f.norm] {
-            v.resize(n, 0.0);
-        }
-        let (h2, inv_h, norm) = (&mut self.h2[..n], &mut f.inv_h[..n], &mut f.norm[..n]);
-        let h = &p.h[..len];
-        for (m, &i) in idx.iter().enumerate() {
-            let h = h[i as usize];
-            (h2[m], inv_h[m], norm[m]) = (h * h, 1.0 / h, sigma / h.powi(5));
-        }
-        let (m, pfs, c, rho) = (&mut f.m, &mut f.pf, &mut f.c, &mut f.rho);
-        gather(
-            [m, pfs, c, rho],
-            [&p.mass, pf, &p.sound_speed, &p.rho],
-            idx,
-            len,
-        );
-        let (alpha, bal, u, pr) = (&mut f.alpha, &mut f.bal, &mut f.u, &mut f.p);
-        gather(
-            [alpha, bal, u, pr],
-            [&p.alpha, &p.balsara, &p.u, &p.pressure],
-            idx,
-            len,
-        );
-    }
-
-    /// The candidates' records for the plain loop's pack, from the fields
-    /// gathered (once per group, not once per pair).
-    fn fill_records(&mut self) {
-        let f = &self.f;
-        let n = self.idx.len();
-        self.rec.clear();
-        self.rec.extend((0..n).map(|j| {
-            Record([
-                f.v[0][j], f.v[1][j], f.v[2][j], f.m[j], f.pf[j], f.inv_h[j], f.norm[j], f.c[j],
-                f.rho[j], f.alpha[j], f.bal[j], 0.0,
-            ])
-        }));
-    }
-
-    /// The candidates' volumes m/ρ, once per group rather than once per
-    /// pair.
-    fn fill_volumes(&mut self) {
-        self.vol.clear();
-        let (m, rho) = (&self.f.m, &self.f.rho);
-        self.vol.extend(m.iter().zip(rho).map(|(m, rho)| m / rho));
-    }
-
-    /// The candidates' f P / ρ² (`pt`) and f G ζ / 2 (`zf`) apart.
-    fn fill_apart(&mut self, pt: &[f64], zf: &[f64]) {
-        self.pt.clear();
-        self.pt.extend(self.idx.iter().map(|&i| pt[i as usize]));
-        self.zf.clear();
-        self.zf.extend(self.idx.iter().map(|&i| zf[i as usize]));
-    }
-
-    /// The candidates' operators, `stride` floats each.
-    fn fill_corrections(&mut self, corr: &[f64], stride: usize) {
-        self.corr.clear();
-        for &i in &self.idx {
-            let i = i as usize;
-            self.corr
-                .extend_from_slice(&corr[i * stride..(i + 1) * stride]);
-        }
-    }
-}
-
-/// `dst[f][m] = src[f][slot[m]]` for the `m < slot.len()`, every slot
-/// below `n` (the sources' length): the fields of the entries of a list,
-/// side by side.
-#[inline(always)]
-fn gather<const N: usize>(dst: [&mut Vec<f64>; N], src: [&[f64]; N], slot: &[u32], n: usize) {
-    let k = slot.len();
-    let dst = dst.map(|d| {
-        d.resize(k, 0.0);
-        &mut d[..k]
-    });
-    let src = src.map(|s| &s[..n]);
-    for (m, &j) in slot.iter().enumerate() {
-        let j = j as usize;
-        assert!(j < n);
-        for f in 0..N {
-            dst[f][m] = src[f][j];
-        }
-    }
 }
 
 /// The forces on the members of `groups` (indices into the store `parts`,
@@ -285,18 +136,17 @@ pub fn hydro_forces<K: Kernel, B: Boundary, C: Correction, const MOM: bool>(
             let g_hmax = g.flagged_h_max(active, &parts.h);
             gath.idx.clear();
             tree.candidates(bnd, g, g_hmax, &parts.pos, &parts.h, &mut gath.idx);
-            gath.fill(parts, pf, K::SIGMA);
-            if C::WIDTH == 0 {
-                gath.fill_records();
+            // The uncorrected loop reads its fields from records; the
+            // corrected loops read them as arrays.
+            match C::WIDTH {
+                0 => gath.fill_plain(parts, pf, K::SIGMA, visc.conductivity > 0.0, MOM),
+                _ => gath.fill(parts, pf, K::SIGMA),
             }
             if C::WIDTH > 0 && C::CONSERVATIVE {
                 gath.fill_corrections(corr, stride);
             }
             if !zf.is_empty() {
                 gath.fill_apart(&pt, &zf);
-            }
-            if MOM {
-                gath.fill_volumes();
             }
             // In a periodic box, each candidate's image once for the group
             // where one image serves every member (`space::images`).

@@ -10,7 +10,7 @@
 //! displacements and volumes V_b = m_b/ρ_b are the pass's expressions, and
 //! [`moments`] is the pass's own loop.
 
-use super::Gathered;
+use super::gathered::Gathered;
 use crate::hydro::density::PairScratch;
 use crate::hydro::partition_of_unity::{moments, Moments};
 use crate::kernel::Kernel;

@@ -21,8 +21,9 @@
 //! same order, so the sums are the same bits: the pairs of a particle do
 //! not depend on the candidate superset, the group, the rank or the thread.
 
+use super::gathered::{gather, Fields, Gathered};
 use super::moments::MomentList;
-use super::{gather, Fields, ForceOut, Gathered, ViscosityParams, LANES};
+use super::{ForceOut, ViscosityParams, LANES};
 use crate::hydro::partition_of_unity::Moments;
 use crate::kernel::Kernel;
 use crate::particles::Particles;
@@ -106,7 +107,7 @@ impl PairBuf {
 impl Fields {
     /// `self[m] = from[slot[m]]` for every field (u and P with `COND`),
     /// the eleven of every loop from the candidates' records `rec` (in
-    /// the order of `Gathered::fill_records`).
+    /// the order of `Gathered::fill_plain`).
     #[inline(always)]
     fn pack<const COND: bool>(&mut self, from: &Fields, rec: &[Record], slot: &[u32], n: usize) {
         let [vx, vy, vz] = &mut self.v;
