@@ -4,7 +4,7 @@
 //! candidate, which its pack turns into the pairs' columns.
 
 use crate::particles::Particles;
-use crate::simd::Record;
+use crate::simd::{Record, RECORD_FIELDS};
 
 /// The fields of the neighbours b that the force loops read, as structure
 /// of arrays: per candidate in [`Gathered`], per pair in the dense loop's
@@ -26,7 +26,9 @@ pub(super) struct Fields {
     pub(super) p: Vec<f64>,
 }
 
-/// Neighbour fields, gathered per group as structure of arrays.
+/// Neighbour fields, gathered per group: as structure of arrays for the
+/// corrected loops ([`Gathered::fill`]), as records for the uncorrected
+/// one ([`Gathered::fill_plain`]).
 #[derive(Debug, Default, Clone)]
 pub(super) struct Gathered {
     pub(super) idx: Vec<u32>,
@@ -55,8 +57,8 @@ impl Gathered {
     pub(super) fn fill(&mut self, p: &Particles, pf: &[f64], sigma: f64) {
         let (n, len) = (self.idx.len(), p.len());
         let idx = &self.idx[..];
-        // A few fields per pass (as the pair loop's pack): with all of
-        // them in one loop their pointers spill to the stack.
+        // A few fields per pass: with all of them in one loop their
+        // pointers spill to the stack.
         let [x, y, z] = &mut self.x;
         let [vx, vy, vz] = &mut self.f.v;
         for v in [&mut *x, y, z, vx, vy, vz] {
@@ -78,7 +80,8 @@ impl Gathered {
         let h = &p.h[..len];
         for (m, &i) in idx.iter().enumerate() {
             let h = h[i as usize];
-            (h2[m], inv_h[m], norm[m]) = (h * h, 1.0 / h, sigma / h.powi(5));
+            let (ih, nm) = kernel_scales(h, sigma);
+            (h2[m], inv_h[m], norm[m]) = (h * h, ih, nm);
         }
         let (m, pfs, c, rho) = (&mut f.m, &mut f.pf, &mut f.c, &mut f.rho);
         gather(
@@ -129,20 +132,10 @@ impl Gathered {
         self.rec.clear();
         self.rec.extend(idx.iter().map(|&i| {
             let i = i as usize;
-            let (v, h) = (vel[i], h[i]);
+            let (v, (inv_h, norm)) = (vel[i], kernel_scales(h[i], sigma));
+            // The order of `Fields::record_columns`.
             Record([
-                v[0],
-                v[1],
-                v[2],
-                mass[i],
-                pf[i],
-                1.0 / h,
-                sigma / h.powi(5),
-                c[i],
-                rho[i],
-                alpha[i],
-                bal[i],
-                0.0,
+                v[0], v[1], v[2], mass[i], pf[i], inv_h, norm, c[i], rho[i], alpha[i], bal[i], 0.0,
             ])
         }));
         if cond {
@@ -172,6 +165,27 @@ impl Gathered {
             self.corr
                 .extend_from_slice(&corr[i * stride..(i + 1) * stride]);
         }
+    }
+}
+
+/// 1/H and σ/H⁵ of a particle with support `h` (σ the kernel's
+/// normalisation): one expression for both ends of every pair, so that a
+/// pair sees the same kernel values from either.
+#[inline(always)]
+pub(super) fn kernel_scales(h: f64, sigma: f64) -> (f64, f64) {
+    (1.0 / h, sigma / h.powi(5))
+}
+
+impl Fields {
+    /// The fields a [`Record`] holds, in its order (the order
+    /// [`Gathered::fill_plain`] writes): the destinations of the pack's
+    /// `simd::columns`.
+    #[inline(always)]
+    pub(super) fn record_columns(&mut self) -> [&mut Vec<f64>; RECORD_FIELDS] {
+        let [vx, vy, vz] = &mut self.v;
+        let (m, pf, inv_h, norm) = (&mut self.m, &mut self.pf, &mut self.inv_h, &mut self.norm);
+        let (c, rho, alpha, bal) = (&mut self.c, &mut self.rho, &mut self.alpha, &mut self.bal);
+        [vx, vy, vz, m, pf, inv_h, norm, c, rho, alpha, bal]
     }
 }
 

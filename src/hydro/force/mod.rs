@@ -44,7 +44,7 @@ use crate::progress::Progress;
 use crate::space::Boundary;
 use crate::space::Group;
 use crate::space::{Images, Separation};
-use gathered::Gathered;
+use gathered::{kernel_scales, Gathered};
 use rayon::prelude::*;
 
 /// What the force loop gives per particle.
@@ -286,8 +286,7 @@ fn corrected_force<K: Kernel, B: Boundary, C: Correction>(
     let zfa = if zeta { zf[a] } else { 0.0 };
     let (alpha_a, bal_a, ua, pa) = (p.alpha[a], p.balsara[a], p.u[a], p.pressure[a]);
     let ha2 = ha * ha;
-    let inv_ha = 1.0 / ha;
-    let norm_a = K::SIGMA / ha.powi(5);
+    let (inv_ha, norm_a) = kernel_scales(ha, K::SIGMA);
     let a_ok = da[0] == 1.0;
     let (beta, alpha_u) = (visc.beta, visc.conductivity);
     let stride = FLAG + C::WIDTH;

@@ -21,7 +21,7 @@
 //! same order, so the sums are the same bits: the pairs of a particle do
 //! not depend on the candidate superset, the group, the rank or the thread.
 
-use super::gathered::{gather, Fields, Gathered};
+use super::gathered::{gather, kernel_scales, Fields, Gathered};
 use super::moments::MomentList;
 use super::{ForceOut, ViscosityParams, LANES};
 use crate::hydro::partition_of_unity::Moments;
@@ -106,18 +106,10 @@ impl PairBuf {
 
 impl Fields {
     /// `self[m] = from[slot[m]]` for every field (u and P with `COND`),
-    /// the eleven of every loop from the candidates' records `rec` (in
-    /// the order of `Gathered::fill_plain`).
+    /// the eleven of every loop from the candidates' records `rec`.
     #[inline(always)]
     fn pack<const COND: bool>(&mut self, from: &Fields, rec: &[Record], slot: &[u32], n: usize) {
-        let [vx, vy, vz] = &mut self.v;
-        let (m, pf, inv_h, norm) = (&mut self.m, &mut self.pf, &mut self.inv_h, &mut self.norm);
-        let (c, rho, alpha, bal) = (&mut self.c, &mut self.rho, &mut self.alpha, &mut self.bal);
-        columns(
-            rec,
-            slot,
-            [vx, vy, vz, m, pf, inv_h, norm, c, rho, alpha, bal],
-        );
+        columns(rec, slot, self.record_columns());
         if COND {
             let f = from;
             gather([&mut self.u, &mut self.p], [&f.u, &f.p], slot, n);
@@ -160,12 +152,13 @@ pub(super) fn particle_force<K: Kernel, S: Separation, const COND: bool, const M
 ) -> ForceOut {
     let xa = p.pos[a];
     let ha = p.h[a];
-    // The same expressions as the candidates' (`Gathered::fill`), so that a
-    // pair sees the same kernel values from both ends.
+    // The candidates' expression, so that a pair sees the same kernel
+    // values from both ends.
+    let (inv_h, norm) = kernel_scales(ha, K::SIGMA);
     let own = Own {
         v: p.vel[a],
-        inv_h: 1.0 / ha,
-        norm: K::SIGMA / ha.powi(5),
+        inv_h,
+        norm,
         pt: pt[a],
         pf: pf[a],
         c: p.sound_speed[a],
