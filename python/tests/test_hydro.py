@@ -132,7 +132,9 @@ def test_sod_two_ranks_match_one(tmp_path):
     sets = {"initial_conditions.n_particles": 9216, "sph.neighbours.n": 100,
             "time.end": 0.1, "output.snapshot_times": []}
     one, two = tmp_path / "one", tmp_path / "two"
-    ct.run(SOD, one, sets, threads=1, timeout=600)
+    # One rank on two threads against two ranks on one: the bits may depend
+    # on neither.
+    ct.run(SOD, one, sets, threads=2, timeout=600)
     ct.run(SOD, two, sets, threads=1, mpirun=f"{mpirun} -n 2", timeout=600)
     assert len(ct.read_diagnostics(one)) > 20
     fields = ("Coordinates", "Velocities", "InternalEnergy", "Density", "SmoothingLength",
@@ -268,7 +270,9 @@ alpha = 1.0
 end = 0.05
 """)
     one, two = tmp_path / "one", tmp_path / "two"
-    ct.run(scene, one, threads=1, timeout=600)
+    # One rank on two threads against two ranks on one: the bits may depend
+    # on neither.
+    ct.run(scene, one, threads=2, timeout=600)
     ct.run(scene, two, threads=1, mpirun=f"{mpirun} -n 2", timeout=600)
     rows = ct.read_diagnostics(two)
     assert len(rows) > 3 and rows[-1]["ghosts"] > 0

@@ -134,7 +134,9 @@ def test_sedov_two_ranks_match_one_with_the_limiter(tmp_path):
     sets = {"initial_conditions.n_particles": 4096, "sph.neighbours.n": 100,
             "time.end": 0.01}
     one, two = tmp_path / "one", tmp_path / "two"
-    ct.run(SEDOV, one, sets, threads=1, timeout=600)
+    # One rank on two threads against two ranks on one: the bits may depend
+    # on neither.
+    ct.run(SEDOV, one, sets, threads=2, timeout=600)
     ct.run(SEDOV, two, sets, threads=1, mpirun=f"{mpirun} -n 2", timeout=600)
     rows = ct.read_diagnostics(two)
     assert sum(r["n_woken"] for r in rows) > 0

@@ -59,20 +59,27 @@ impl Candidates {
         self.refill(pos, weight);
     }
 
-    /// Refreshes positions and weights of the current candidates (after the
-    /// weights changed, for example densities for the M0 pass).
-    pub fn refill(&mut self, pos: &[Vec3], weight: &[f64]) {
+    /// Writes the positions and weights of the candidates `index` as
+    /// columns. Each column's length is set once and then written through
+    /// slices (before stop 38 it was pushed to, a capacity check and a
+    /// length update per value: 3 % of the Sod profile at n = 200).
+    fn refill(&mut self, pos: &[Vec3], weight: &[f64]) {
         let n = self.index.len();
         for v in [&mut self.x, &mut self.y, &mut self.z, &mut self.w] {
-            v.clear();
-            v.reserve(n);
+            v.resize(n, 0.0);
         }
-        for &i in &self.index {
+        let (x, y, z, w) = (
+            &mut self.x[..n],
+            &mut self.y[..n],
+            &mut self.z[..n],
+            &mut self.w[..n],
+        );
+        for (m, &i) in self.index.iter().enumerate() {
             let p = pos[i as usize];
-            self.x.push(p[0]);
-            self.y.push(p[1]);
-            self.z.push(p[2]);
-            self.w.push(weight[i as usize]);
+            x[m] = p[0];
+            y[m] = p[1];
+            z[m] = p[2];
+            w[m] = weight[i as usize];
         }
     }
 }

@@ -119,6 +119,20 @@ unsafe fn with_avx512<R>(f: impl FnOnce() -> R) -> R {
     f()
 }
 
+/// The first `n` entries of a per-thread scratch buffer of the pair
+/// loops, grown (never shrunk) to hold them. The loops write every entry
+/// they read, so a buffer is zeroed only where it grows: resizing it to
+/// each particle's pair count instead zeroed the part between one
+/// particle's count and the next's, a `memset` call per buffer and
+/// particle (0.8 % of the Sod profile at n = 200).
+#[inline(always)]
+pub fn prefix<T: Copy + Default>(v: &mut Vec<T>, n: usize) -> &mut [T] {
+    if v.len() < n {
+        v.resize(n, T::default());
+    }
+    &mut v[..n]
+}
+
 mod compress;
 mod records;
 

@@ -24,15 +24,13 @@ pub struct Record(pub [f64; 12]);
 pub const RECORD_FIELDS: usize = 11;
 
 /// `out[f][m] = rec[slot[m]].0[f]` for every field f < 11 and every
-/// m < `slot.len()`, each `out[f]` resized to the slots' number. Panics
+/// m < `slot.len()`, each `out[f]` grown to hold them ([`super::prefix`]: its
+/// first `slot.len()` entries are written). Panics
 /// when a slot is outside `rec`.
 #[inline(always)]
 pub fn columns(rec: &[Record], slot: &[u32], out: [&mut Vec<f64>; RECORD_FIELDS]) {
     let k = slot.len();
-    let out = out.map(|d| {
-        d.resize(k, 0.0);
-        &mut d[..k]
-    });
+    let out = out.map(|d| super::prefix(d, k));
     // One test for every slot (a max that vectorises), not one per load.
     let top = slot.iter().copied().fold(0, u32::max) as usize;
     assert!(

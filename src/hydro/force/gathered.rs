@@ -200,10 +200,7 @@ pub(super) fn gather<const N: usize>(
     n: usize,
 ) {
     let k = slot.len();
-    let dst = dst.map(|d| {
-        d.resize(k, 0.0);
-        &mut d[..k]
-    });
+    let dst = dst.map(|d| crate::simd::prefix(d, k));
     let src = src.map(|s| &s[..n]);
     for (m, &j) in slot.iter().enumerate() {
         let j = j as usize;

@@ -45,7 +45,7 @@ impl MomentList {
         let l = &mut self.list;
         let [dx, dy, dz] = &mut l.dx;
         for v in [&mut l.r2, &mut l.w, dx, dy, dz] {
-            v.resize(k, 0.0);
+            crate::simd::prefix(v, k);
         }
         // Local slices, so that the stores do not reload the Vecs.
         let (xs, ys, zs) = (&g.x[0][..n], &g.x[1][..n], &g.x[2][..n]);

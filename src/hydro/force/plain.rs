@@ -27,7 +27,7 @@ use super::{ForceOut, ViscosityParams, LANES};
 use crate::hydro::partition_of_unity::Moments;
 use crate::kernel::Kernel;
 use crate::particles::Particles;
-use crate::simd::{columns, Record};
+use crate::simd::{columns, prefix, Record};
 use crate::space::Separation;
 
 /// Per-thread buffers of the dense loop: the pairs' candidate slots, their
@@ -53,10 +53,10 @@ pub(super) struct PairBuf {
     moments: MomentList,
 }
 
-/// Resizes every buffer of `bufs` to `n`.
+/// Grows every buffer of `bufs` to hold `n` entries ([`prefix`]).
 fn resize(bufs: &mut [&mut Vec<f64>], n: usize) {
     for b in bufs {
-        b.resize(n, 0.0);
+        prefix(b, n);
     }
 }
 
@@ -67,9 +67,8 @@ impl PairBuf {
     fn select<S: Separation>(&mut self, sep: S, xa: [f64; 3], ha2: f64, a: usize, g: &Gathered) {
         let n = g.idx.len();
         let sep = sep.slice(0..n);
-        self.all.resize(n, 0.0);
         let (xs, ys, zs) = (&g.x[0][..n], &g.x[1][..n], &g.x[2][..n]);
-        for (j, r2) in self.all.iter_mut().enumerate() {
+        for (j, r2) in prefix(&mut self.all, n).iter_mut().enumerate() {
             let dx = sep.a_minus_b(xa[0] - xs[j], j, 0);
             let dy = sep.a_minus_b(xa[1] - ys[j], j, 1);
             let dz = sep.a_minus_b(xa[2] - zs[j], j, 2);
