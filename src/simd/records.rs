@@ -150,6 +150,17 @@ mod tests {
             columns_tail(&rec, &slot, cut, 0);
             assert_eq!(out.to_vec(), copied(&rec, &slot), "k = {k}, scalar");
         }
+        // Buffers reused from a longer list, as the force loop's are
+        // (they only grow): the first k entries are the new columns.
+        let mut out: [Vec<f64>; RECORD_FIELDS] = std::array::from_fn(|_| vec![-1.0; 40]);
+        for k in (0..19).rev() {
+            let slot: Vec<u32> = (0..k).map(|m| (m * 7 % 37) as u32).collect();
+            let [a, b, c, d, e, f, g, h, i, j, l] = &mut out;
+            columns(&rec, &slot, [a, b, c, d, e, f, g, h, i, j, l]);
+            let got: Vec<Vec<f64>> = out.iter().map(|o| o[..k as usize].to_vec()).collect();
+            assert_eq!(got, copied(&rec, &slot), "k = {k}, reused");
+            assert!(out.iter().all(|o| o.len() == 40), "a buffer shrank");
+        }
     }
 
     #[test]

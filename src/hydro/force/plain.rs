@@ -54,7 +54,7 @@ pub(super) struct PairBuf {
 }
 
 /// Grows every buffer of `bufs` to hold `n` entries ([`prefix`]).
-fn resize(bufs: &mut [&mut Vec<f64>], n: usize) {
+fn grow(bufs: &mut [&mut Vec<f64>], n: usize) {
     for b in bufs {
         prefix(b, n);
     }
@@ -86,7 +86,7 @@ impl PairBuf {
         let (k, n) = (self.slot.len(), g.idx.len());
         let sep = sep.slice(0..n);
         let [dx, dy, dz] = &mut self.d;
-        resize(&mut [dx, dy, dz, &mut self.r2], k);
+        grow(&mut [dx, dy, dz, &mut self.r2], k);
         // Local slices: the stores cannot alias the loads, and nothing is
         // reloaded per pair.
         let (slot, all) = (&self.slot[..k], &self.all[..n]);
@@ -217,7 +217,7 @@ pub(super) fn particle_force<K: Kernel, S: Separation, const COND: bool, const M
 fn pair_terms<K: Kernel, const COND: bool>(a: &Own, visc: &ViscosityParams, b: &mut PairBuf) {
     let k = b.slot.len();
     let [ax, ay, az] = &mut b.acc;
-    resize(&mut [ax, ay, az, &mut b.du, &mut b.dq, &mut b.vsig], k);
+    grow(&mut [ax, ay, az, &mut b.du, &mut b.dq, &mut b.vsig], k);
     let (beta, alpha_u) = (visc.beta, visc.conductivity);
     // Slices of the pairs' length: no bounds checks, no aliasing, so the
     // loop vectorises.
